@@ -21,3 +21,19 @@ pub const PI: Real = std::f32::consts::PI;
 pub fn vec3(v: [f64; 3]) -> Vec3 {
     Vec3::new(v[0] as Real, v[1] as Real, v[2] as Real)
 }
+
+/// An axis-aligned box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aabb {
+    /// Lower corner [m].
+    pub min: Vec3,
+    /// Upper corner [m].
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// `true` when `x` is inside (closed).
+    pub fn contains(&self, x: &Vec3) -> bool {
+        (0..3).all(|k| x[k] >= self.min[k] && x[k] <= self.max[k])
+    }
+}

@@ -17,7 +17,7 @@
 //! differing entry in the failure message, so one run shows everything to fix.
 
 use sphwater::case::{control, sph_dict, surface_dict};
-use sphwater::registry::{Default, Family, SOLVER_FAMILIES, SURFACE_FAMILIES};
+use sphwater::registry::{Default, FamilyInfo, SOLVER_FAMILIES, SURFACE_FAMILIES};
 use std::path::PathBuf;
 
 fn read_doc() -> String {
@@ -105,16 +105,21 @@ fn check_keys(lines: &[&str], file: &str, keys: &[&str], missing: &mut Vec<Strin
 
 /// Checks one method family; returns how many entries (family, methods, parameters) were
 /// checked.
-fn check_family(lines: &[&str], file: &str, f: &Family, missing: &mut Vec<String>) -> usize {
-    let Some((heading, body)) = section(lines, |h| h.starts_with(&code(f.key))) else {
+fn check_family(
+    lines: &[&str],
+    file: &str,
+    f: &dyn FamilyInfo,
+    missing: &mut Vec<String>,
+) -> usize {
+    let Some((heading, body)) = section(lines, |h| h.starts_with(&code(f.key()))) else {
         missing.push(format!(
             "{file}: no heading starting with `{}` for the method family",
-            f.key
+            f.key()
         ));
         return 1;
     };
     let mut n = 1;
-    let want_default = format!("(default `{}`)", f.default);
+    let want_default = format!("(default `{}`)", f.default_method());
     if !heading.contains(&want_default) {
         missing.push(format!(
             "{file}: heading '{heading}' should say {want_default}"
@@ -126,18 +131,22 @@ fn check_family(lines: &[&str], file: &str, f: &Family, missing: &mut Vec<String
             .find(|r| r.len() >= 6 && r[0] == code(method) && r[1] == param)
             .cloned()
     };
-    for m in f.methods {
+    for m in f.methods() {
         n += 1;
         match row(m.name, "–") {
             None => missing.push(format!(
                 "{file} `{}`: no row | `{}` | – | for the method",
-                f.key, m.name
+                f.key(),
+                m.name
             )),
             Some(r) => {
                 if r[5] != m.citation {
                     missing.push(format!(
                         "{file} `{}` `{}`: citation '{}' differs from the registry's '{}'",
-                        f.key, m.name, r[5], m.citation
+                        f.key(),
+                        m.name,
+                        r[5],
+                        m.citation
                     ));
                 }
             }
@@ -147,14 +156,20 @@ fn check_family(lines: &[&str], file: &str, f: &Family, missing: &mut Vec<String
             let Some(r) = row(m.name, &code(p.name)) else {
                 missing.push(format!(
                     "{file} `{}` `{}`: no row for parameter `{}`",
-                    f.key, m.name, p.name
+                    f.key(),
+                    m.name,
+                    p.name
                 ));
                 continue;
             };
             if r[2] != p.unit {
                 missing.push(format!(
                     "{file} `{}` `{}` `{}`: unit '{}' differs from the registry's '{}'",
-                    f.key, m.name, p.name, r[2], p.unit
+                    f.key(),
+                    m.name,
+                    p.name,
+                    r[2],
+                    p.unit
                 ));
             }
             let want = match p.default {
@@ -170,11 +185,16 @@ fn check_family(lines: &[&str], file: &str, f: &Family, missing: &mut Vec<String
             match want {
                 Some(w) if r[3] != w => missing.push(format!(
                     "{file} `{}` `{}` `{}`: default '{}' differs from the registry's '{w}'",
-                    f.key, m.name, p.name, r[3]
+                    f.key(),
+                    m.name,
+                    p.name,
+                    r[3]
                 )),
                 None if r[3].is_empty() => missing.push(format!(
                     "{file} `{}` `{}` `{}`: the derived default is not described",
-                    f.key, m.name, p.name
+                    f.key(),
+                    m.name,
+                    p.name
                 )),
                 _ => {}
             }
@@ -202,19 +222,19 @@ fn case_format_documents_every_key_method_and_parameter() {
         ("system/surfaceDict", SURFACE_FAMILIES),
     ] {
         for f in families {
-            let n = check_family(&lines, file, f, &mut missing);
-            let params: usize = f.methods.iter().map(|m| m.params.len()).sum();
+            let n = check_family(&lines, file, *f, &mut missing);
+            let params: usize = f.methods().iter().map(|m| m.params.len()).sum();
             println!(
                 "{file:<20} family `{}`: {} methods, {params} parameters ({n} entries) checked",
-                f.key,
-                f.methods.len()
+                f.key(),
+                f.methods().len()
             );
         }
         // the family keys are sphDict/surfaceDict keys too: they must be in the file's table
         let n = check_keys(
             &lines,
             file,
-            &families.iter().map(|f| f.key).collect::<Vec<_>>(),
+            &families.iter().map(|f| f.key()).collect::<Vec<_>>(),
             &mut missing,
         );
         println!("{file:<20} {n:>3} family keys checked in the file's section");

@@ -1,14 +1,29 @@
 //! Lab notes on method selection by name: the long form `family { type NAME; ... }`, the
 //! shorthand `family NAME;`, the family default when absent, and the errors for an unknown name
-//! (listing the valid ones) and for a parameter the method does not declare.
+//! (listing the valid ones), for a parameter the method does not declare, for a missing
+//! required parameter and for a value outside the declared range. Each method builds the
+//! solver's own parameter type: the name selects exactly one builder.
 
 use sphwater::case::foam::parse_str;
-use sphwater::registry::{select, SOLVER_FAMILIES};
+use sphwater::case::methods::{read_params, select};
+use sphwater::registry::{FamilyInfo, Range, SOLVER_FAMILIES, SURFACE_FAMILIES};
+use sphwater::solver::boundary::Boundary;
+use sphwater::solver::viscosity::Viscosity;
+use sphwater::solver::{boundary, viscosity, MethodContext};
 use std::path::Path;
 
-fn family(key: &str) -> &'static sphwater::registry::Family {
-    SOLVER_FAMILIES.iter().find(|f| f.key == key).unwrap()
+fn family(key: &str) -> &'static dyn FamilyInfo {
+    sphwater::registry::family(key).unwrap()
 }
+
+const CTX: MethodContext = MethodContext {
+    spacing: 0.01,
+    support: 0.02,
+    g: 9.81,
+    fluid_height: 0.2,
+    nu: 1e-6,
+    sigma: 0.07,
+};
 
 #[test]
 fn long_form_shorthand_and_default() {
@@ -17,25 +32,58 @@ fn long_form_shorthand_and_default() {
         Path::new("system/sphDict"),
     )
     .unwrap();
-    assert_eq!(select(&d, family("kernel")).unwrap().method, "wendlandC2");
     assert_eq!(
-        select(&d, family("viscosity")).unwrap().method,
-        "artificial"
+        read_params(&d, family("kernel")).unwrap().method,
+        "wendlandC2"
     );
     assert_eq!(
-        select(&d, family("boundary")).unwrap().method,
-        "penalty",
-        "absent family → its default"
+        select(&d, &viscosity::FAMILY, &CTX).unwrap(),
+        Viscosity::Artificial { alpha: 0.05 }
     );
-    let p = select(&d, family("viscosity")).unwrap();
-    println!("artificial alpha default = {:?}", p.get("alpha"));
-    assert_eq!(p.get("alpha"), Some(0.05));
+    let b = select(&d, &boundary::FAMILY, &CTX).unwrap();
+    println!("absent boundary → {b:?} (expected akinci2012 with ceil(h/Δx) = 2 layers)");
+    assert_eq!(b, Boundary::Particles { layers: 2 });
 }
 
 #[test]
-fn unknown_names_and_parameters_are_errors() {
+fn every_family_has_unique_names_its_default_and_ranged_parameters() {
+    for f in SOLVER_FAMILIES.iter().chain(SURFACE_FAMILIES.iter()) {
+        let names: Vec<_> = f.methods().iter().map(|m| m.name).collect();
+        let mut sorted = names.clone();
+        sorted.sort();
+        sorted.dedup();
+        println!("{}: {names:?}, default {}", f.key(), f.default_method());
+        assert_eq!(
+            sorted.len(),
+            names.len(),
+            "duplicate method name in {}",
+            f.key()
+        );
+        assert!(names.contains(&f.default_method()));
+        for m in f.methods() {
+            for p in m.params {
+                assert!(!p.unit.is_empty() && !p.doc.is_empty());
+                if let sphwater::registry::Default::Value(v) = p.default {
+                    if p.unit != "bool" {
+                        assert_eq!(
+                            p.range.check(v),
+                            None,
+                            "{} {}: default outside its range",
+                            m.name,
+                            p.name
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(Range::Count.check(2.5).is_some(), true);
+}
+
+#[test]
+fn unknown_names_parameters_and_ranges_are_errors() {
     let d = parse_str("\nkernel gaussian;\n", Path::new("system/sphDict")).unwrap();
-    let e = select(&d, family("kernel")).unwrap_err().to_string();
+    let e = read_params(&d, family("kernel")).unwrap_err().to_string();
     println!("{e}");
     assert!(
         e.contains("system/sphDict:2:")
@@ -47,7 +95,9 @@ fn unknown_names_and_parameters_are_errors() {
         Path::new("system/sphDict"),
     )
     .unwrap();
-    let e = select(&d, family("viscosity")).unwrap_err().to_string();
+    let e = read_params(&d, family("viscosity"))
+        .unwrap_err()
+        .to_string();
     println!("{e}");
     assert!(e.contains("system/sphDict:4:") && e.contains("beta") && e.contains("alpha"));
     let d = parse_str(
@@ -55,9 +105,27 @@ fn unknown_names_and_parameters_are_errors() {
         Path::new("system/sphDict"),
     )
     .unwrap();
-    let e = select(&d, family("equationOfState"))
+    let e = read_params(&d, family("equationOfState"))
         .unwrap_err()
         .to_string();
     println!("{e}");
     assert!(e.contains("needs 'k'"));
+    let d = parse_str(
+        "viscosity\n{\n    type artificial;\n    alpha -0.1;\n}\n",
+        Path::new("system/sphDict"),
+    )
+    .unwrap();
+    let e = select(&d, &viscosity::FAMILY, &CTX)
+        .unwrap_err()
+        .to_string();
+    println!("{e}");
+    assert!(e.contains("system/sphDict:4:") && e.contains("alpha") && e.contains("≥ 0"));
+    let d = parse_str(
+        "boundary { type akinci2012; layers 1.5; }\n",
+        Path::new("system/sphDict"),
+    )
+    .unwrap();
+    let e = select(&d, &boundary::FAMILY, &CTX).unwrap_err().to_string();
+    println!("{e}");
+    assert!(e.contains("layers") && e.contains("whole number"));
 }

@@ -8,10 +8,10 @@ mod common;
 use common::*;
 use sphwater::case::Case;
 use sphwater::math::Vec3;
-use sphwater::solver::{new_stepper, Setup};
+use sphwater::solver::new_stepper;
 
 /// A blob of particles far from the walls, jostled so that every force is active.
-fn blob_case(pressure: &str, visc: &str, st: &str) -> (tempfile::TempDir, Case) {
+fn blob_case(pressure: &str, visc: &str, st: &str, density: &str) -> (tempfile::TempDir, Case) {
     let (tmp, dir) = copy_case("damBreak");
     set_entry(&dir.join("constant/g"), "value", "(0 0 0)");
     let gd = dir.join("system/geometryDict");
@@ -27,26 +27,30 @@ fn blob_case(pressure: &str, visc: &str, st: &str) -> (tempfile::TempDir, Case) 
     set_entry(&sd, "pressureForce", &format!("{{ type {pressure}; }}"));
     set_entry(&sd, "viscosity", &format!("{{ type {visc}; }}"));
     set_entry(&sd, "surfaceTension", &format!("{{ type {st}; }}"));
+    set_entry(&sd, "densityDiffusion", &format!("{{ type {density}; }}"));
     let case = Case::open(&dir).expect("case");
     (tmp, case)
 }
 
 #[test]
 fn pair_forces_conserve_momentum() {
-    for (pressure, visc, st) in [
-        ("becker2007", "artificial", "becker2007"),
-        ("muller2003", "muller2003", "none"),
-        ("becker2007", "none", "none"),
+    for (pressure, visc, st, density) in [
+        ("becker2007", "artificial", "becker2007", "fourtakas2019"),
+        ("muller2003", "muller2003", "none", "none"),
+        ("becker2007", "none", "none", "none"),
+        ("becker2007", "none", "none", "molteni2009"),
     ] {
-        let (_tmp, case) = blob_case(pressure, visc, st);
-        let setup = Setup::from_case(&case);
-        let mut ps = case.geometry.seed(setup.spacing, setup.rho0);
+        let (_tmp, case) = blob_case(pressure, visc, st, density);
+        let setup = case.solver_setup();
+        let mut ps = case.initial_particles(&setup);
         // jostle positions and velocities deterministically so that pressure, viscosity and
         // cohesion are all non-zero
         for (k, (x, v)) in ps.x.iter_mut().zip(ps.v.iter_mut()).enumerate() {
             let f = (k as f32 * 0.618).fract() - 0.5;
             *x += Vec3::new(f, -f * 0.7, f * 0.3) * 0.002;
             *v += Vec3::new(-f, f, 0.5 * f);
+            // continuity density carries ρ as state: vary it too, so that p ≠ 0
+            ps.rho[k] *= 1.0 + 0.01 * (f + 0.5);
         }
         let m = setup.mass as f64;
         let mut s = new_stepper(setup, ps);
@@ -58,7 +62,7 @@ fn pair_forces_conserve_momentum() {
             scale += a.norm();
         }
         let ratio = total.norm() / scale;
-        println!("{pressure}/{visc}/{st}: |Σ m a| = {:.3e} N, Σ |m a| = {scale:.3e} N, ratio {ratio:.2e} (tolerance 1e-7)", total.norm());
+        println!("{pressure}/{visc}/{st}/{density}: |Σ m a| = {:.3e} N, Σ |m a| = {scale:.3e} N, ratio {ratio:.2e} (tolerance 1e-7)", total.norm());
         assert!(scale > 1e-6, "forces must be active");
         assert!(ratio < 1e-7);
     }

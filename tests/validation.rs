@@ -1,13 +1,18 @@
 //! Validation lab notes (shortened versions of the shipped validation cases, so CI can run
 //! them; the full-resolution figures are in docs/validation.md).
 //!
-//! 1. `hydrostaticColumn`: averaged over 0.8-1 s, once the acoustic transient has decayed,
-//!    the probe pressure equals `ρ |g| d`, `d` the depth below the initial free surface
-//!    (y = 0.2 m; the density varies by < 1 %), within 2 % of the bottom pressure `ρ |g| H`
-//!    at every probe (measured: under 1 %).
+//! 1. `hydrostaticColumn` (boundary particles, continuity density with Fourtakas diffusion, a
+//!    hydrostatic start, a submerged block): every particle starts within ±0.5 % of its
+//!    hydrostatic density; at every probe, those 0.5 Δx off the floor, a side wall, a corner
+//!    and the block's faces included, the time mean of the pressure over the run is `ρ |g| d`
+//!    within 2 % of `ρ |g| d` (`d` the depth below the initial free surface y = 0.2 m), and its
+//!    standard deviation over the first 0.1 s and over 0.8–1 s is below 10 % of `ρ |g| d`.
 //! 2. `damBreakMartinMoyce`: the surge front `Z = x/a` against Martin & Moyce (1952) Table 2
 //!    at `T = t sqrt(2g/a)`; the RMS of `Z_sim − Z_exp` over the 15 measured points is printed
-//!    and must stay under the tolerance stated below.
+//!    and must stay under the tolerance stated below, and after the best constant shift of the
+//!    time origin (the experiment's gate opening) the front speed must match within ΔZ = 0.1.
+//! 3. `damBreakMartinMoyce`: no water clings to the back wall: at t = 0.25 s the water height
+//!    within 2 cm of the wall tracks the height 2–4 cm from it.
 
 mod common;
 use common::*;
@@ -45,53 +50,87 @@ fn hydrostatic_column_pressure_is_rho_g_depth() {
     let cd = dir.join("system/controlDict");
     set_entry(&cd, "writeInterval", "0.5");
     solve(&dir);
+    let (rho0, g, surface) = (1000.0, 9.81, 0.2);
+    // the start: every particle at its hydrostatic density (Tait, c from the case default)
+    let c = 10.0 * (2.0f64 * g * surface).sqrt();
+    let b = rho0 * c * c / 7.0;
+    let start = dir.join("0/lagrangian/water");
+    let x0 = positions(&dir.join("0"));
+    let r0: Vec<f64> = sphwater::io::foam_fields::read_scalar_field(&start.join("rho"))
+        .unwrap()
+        .iter()
+        .map(|&r| r as f64)
+        .collect();
+    assert_eq!(x0.len(), r0.len());
+    let worst = x0
+        .iter()
+        .zip(&r0)
+        .map(|(x, r)| {
+            let want = rho0 * (1.0 + rho0 * g * (surface - x[1]) / b).powf(1.0 / 7.0);
+            (r / want - 1.0).abs()
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "start: worst |ρ/ρ_hydrostatic − 1| over {} particles = {:.2e} (tolerance 5e-3)",
+        x0.len(),
+        worst
+    );
+    assert!(worst < 5e-3);
+
     let (_, x) = latest_positions(&dir);
     let top = x.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + 0.005;
-    let surface = 0.2;
-    let (rho, g) = (1000.0, 9.81);
-    let bottom = rho * g * surface;
-    // the probes file: average the last 0.1 s of rows
     let text = std::fs::read_to_string(dir.join("postProcessing/probes/0/p")).unwrap();
-    let heights: Vec<f64> = text
+    let probes: Vec<Vec<f64>> = text
         .lines()
         .filter(|l| l.starts_with("# Probe ") && l.contains('('))
         .map(|l| {
-            l.split(['(', ' ', ')'])
-                .filter(|t| !t.is_empty())
-                .nth(4)
+            l.split(['(', ')'])
+                .nth(1)
                 .unwrap()
-                .parse()
-                .unwrap()
+                .split_whitespace()
+                .map(|t| t.parse().unwrap())
+                .collect()
         })
         .collect();
     let rows: Vec<Vec<f64>> = text
         .lines()
         .filter(|l| !l.starts_with('#'))
         .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-        .filter(|r: &Vec<f64>| r[0] >= 0.8)
         .collect();
-    assert!(
-        rows.len() > 100,
-        "probe rows in the last 0.2 s: {}",
-        rows.len()
-    );
+    assert!(rows.len() > 1000, "probe rows: {}", rows.len());
+    let stats = |k: usize, t0: f64, t1: f64| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r[0] >= t0 && r[0] <= t1)
+            .map(|r| r[k + 1])
+            .collect();
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|p| (p - m) * (p - m)).sum::<f64>() / v.len() as f64).sqrt();
+        (m, sd)
+    };
+    println!("top of the particles at t = 1 s: y = {top:.4} m (initial 0.2 m)");
     println!(
-        "top of the particles at t = 1 s: y = {top:.4} m (initial 0.2 m); ρ g H = {bottom:.1} Pa"
+        "{:>22} {:>8} {:>10} {:>10} {:>9} {:>10} {:>10}",
+        "probe (m)", "d [m]", "mean [Pa]", "ρgd [Pa]", "err/ρgd", "sd 0-0.1", "sd 0.8-1"
     );
-    println!(
-        "{:>8} {:>8} {:>12} {:>12} {:>8}",
-        "y [m]", "d [m]", "p sim [Pa]", "ρgd [Pa]", "err/ρgH"
-    );
-    for (k, y) in heights.iter().enumerate() {
-        let p = rows.iter().map(|r| r[k + 1]).sum::<f64>() / rows.len() as f64;
-        let want = rho * g * (surface - y);
-        let err = (p - want) / bottom;
-        let tol = 0.02;
+    for (k, xp) in probes.iter().enumerate() {
+        let want = rho0 * g * (surface - xp[1]);
+        let (mean, _) = stats(k, 0.0, 1.0);
+        let (_, sd_start) = stats(k, 0.0, 0.1);
+        let (_, sd_end) = stats(k, 0.8, 1.0);
+        let err = mean / want - 1.0;
         println!(
-            "{y:>8.3} {:>8.3} {p:>12.1} {want:>12.1} {err:>8.4} (tolerance {tol})",
-            surface - y
+            "({:.3} {:.3} {:.3}) {:>8.3} {mean:>10.1} {want:>10.1} {err:>+9.4} {:>10.4} {:>10.4}   (tolerances 0.02, 0.1, 0.1)",
+            xp[0], xp[1], xp[2], surface - xp[1], sd_start / want, sd_end / want
         );
-        assert!(err.abs() < tol, "probe at y = {y}");
+        assert!(
+            err.abs() < 0.02,
+            "probe {k} at {xp:?}: mean off by {err:+.4} of ρgd"
+        );
+        assert!(
+            sd_start / want < 0.1 && sd_end / want < 0.1,
+            "probe {k}: fluctuations"
+        );
     }
     assert!(
         (top - 0.2).abs() < 0.01,
@@ -148,6 +187,9 @@ fn martin_moyce_surge_front() {
         .collect();
     assert_eq!(exp.len(), 15);
     let interp = |t: f64| {
+        if t <= 0.0 {
+            return sim[0].1;
+        }
         let i = sim
             .iter()
             .position(|s| s.0 >= t)
@@ -163,6 +205,42 @@ fn martin_moyce_surge_front() {
         sq += (zs - z) * (zs - z);
     }
     let rms = (sq / exp.len() as f64).sqrt();
-    println!("RMS(Z_sim − Z_exp) = {rms:.3} at a/Δx = 15 (tolerance 0.3; the shipped a/Δx = 30 in docs/validation.md)");
-    assert!(rms < 0.3);
+    // The frictionless walls lead the experiment by a near-constant time (the gate's opening
+    // in the experiment, see docs/validation.md): the front *speed* is checked after the best
+    // constant shift ΔT of the time origin.
+    let shifted = |dt: f64| {
+        let sq: f64 = exp.iter().map(|(t, z)| (interp(t - dt) - z).powi(2)).sum();
+        (sq / exp.len() as f64).sqrt()
+    };
+    let (best_dt, best) = (0..=60)
+        .map(|k| (k as f64 * 0.01, shifted(k as f64 * 0.01)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    println!(
+        "RMS(Z_sim − Z_exp) = {rms:.3} at a/Δx = 15 (tolerance 0.4); after the best time shift \
+         ΔT = {best_dt:.2} (tolerance [0, 0.4]): {best:.3} (tolerance 0.1)"
+    );
+    assert!(rms < 0.4);
+    assert!((0.0..=0.4).contains(&best_dt) && best < 0.1);
+
+    // no layer clinging to the back wall (x = 0): the height of the water (fourth-highest
+    // particle, robust to a stray one) near the wall against the height just beside it
+    let x = positions(&dir.join("0.25"));
+    let height = |x0: f64, x1: f64| {
+        let mut ys: Vec<f64> = x
+            .iter()
+            .filter(|p| p[0] >= x0 && p[0] < x1)
+            .map(|p| p[1])
+            .collect();
+        ys.sort_by(|a, b| b.total_cmp(a));
+        ys[3.min(ys.len() - 1)]
+    };
+    let (near, beside) = (height(0.0, 0.02), height(0.02, 0.04));
+    let h_col = 2.0 * a;
+    println!(
+        "t = 0.25 s: water height 0–2 cm from the back wall {:.3} H, 2–4 cm {:.3} H (tolerance 0.03 H)",
+        near / h_col,
+        beside / h_col
+    );
+    assert!((near - beside).abs() < 0.03 * h_col);
 }

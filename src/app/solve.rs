@@ -13,7 +13,7 @@ use crate::io::IoError;
 use crate::math::Vec3;
 use crate::particles::ParticleSet;
 use crate::solver::time_step::land_on;
-use crate::solver::{new_stepper, Setup, Stepper};
+use crate::solver::{new_stepper, Stepper};
 use std::fs;
 use std::io::Write;
 use std::path::Path;
@@ -135,11 +135,23 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
         }
     }
     let n = x.len();
+    // the density is state with continuity density; summation density recomputes it
+    let rho = if lag.join("rho").is_file() {
+        ff::read_scalar_field(&lag.join("rho"))?
+    } else {
+        vec![0.0; n]
+    };
+    if rho.len() != n {
+        return Err(restart_err(format!(
+            "positions has {n} particles, rho {}: expected equal sizes",
+            rho.len()
+        )));
+    }
     Ok((
         ParticleSet {
             x,
             v,
-            rho: vec![0.0; n],
+            rho,
             p: vec![0.0; n],
             id,
         },
@@ -322,7 +334,7 @@ impl ProbeFiles {
 
 fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     let c = &case.control;
-    let setup = Setup::from_case(case);
+    let setup = case.solver_setup();
     let cloud = case.sph.cloud.clone();
     let progress = Progress::new(1000, opts.quiet);
 
@@ -346,7 +358,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
             (ps, t, step, true, name.clone())
         }
         None => {
-            let ps = case.geometry.seed(setup.spacing, setup.rho0);
+            let ps = case.initial_particles(&setup);
             if ps.is_empty() {
                 return Err(Error::Setup(format!(
                     "{}: seeding at particleSpacing {} m produced no particle: check the fluid blocks of system/geometryDict",
@@ -394,6 +406,17 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     let mut probes = ProbeFiles::open(case, &start_name)?;
 
     let mut stepper = new_stepper(setup.clone(), particles);
+    if let Some(b) = stepper.boundary() {
+        // the static boundary particles, their own file beside the fluid series
+        write_particles_vtu(
+            &vtk_dir.join("boundary.vtu"),
+            &b.x,
+            vec![
+                PointArray::Scalar("psi", b.psi.clone()),
+                PointArray::Int("solid", b.owner.iter().map(|&o| o as i32).collect()),
+            ],
+        )?;
+    }
     stepper.compute();
     if !restarted {
         writer.write(stepper.as_ref(), t, step, c.delta_t)?;

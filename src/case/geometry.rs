@@ -4,24 +4,11 @@
 //! `min + (i + ½) Δx`, so blocks never overlap particles and none lies within Δx/2 of a wall.
 
 use super::foam::{Dict, FoamError, Value};
+pub use crate::math::Aabb;
 use crate::math::{vec3, Real, Vec3};
 use crate::particles::ParticleSet;
-
-/// An axis-aligned box.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Aabb {
-    /// Lower corner [m].
-    pub min: Vec3,
-    /// Upper corner [m].
-    pub max: Vec3,
-}
-
-impl Aabb {
-    /// `true` when `x` is inside (closed).
-    pub fn contains(&self, x: &Vec3) -> bool {
-        (0..3).all(|k| x[k] >= self.min[k] && x[k] <= self.max[k])
-    }
-}
+use crate::solver::boundary::particles_akinci2012::in_obstacle;
+use crate::solver::hydrostatic_start::Column;
 
 /// Shape of a fluid block.
 #[derive(Debug, Clone, Copy)]
@@ -74,6 +61,9 @@ pub struct FluidBlock {
     pub shape: Shape,
     /// Initial velocity [m/s].
     pub velocity: Vec3,
+    /// Start with the hydrostatic pressure of its own weight (`hydrostatic`, default `yes`
+    /// for a block at rest, `no` for one in motion).
+    pub hydrostatic: bool,
 }
 
 /// The parsed geometryDict.
@@ -124,11 +114,11 @@ impl Geometry {
             };
             let shape = match b.word("type")? {
                 "box" => {
-                    b.check_keys(&["type", "min", "max", "velocity"])?;
+                    b.check_keys(&["type", "min", "max", "velocity", "hydrostatic"])?;
                     Shape::Box(read_box(b)?)
                 }
                 "sphere" => {
-                    b.check_keys(&["type", "centre", "radius", "velocity"])?;
+                    b.check_keys(&["type", "centre", "radius", "velocity", "hydrostatic"])?;
                     let radius = b.scalar("radius")? as Real;
                     if radius <= 0.0 {
                         return Err(b.error_at("radius", "sphere radius must be positive"));
@@ -145,10 +135,12 @@ impl Geometry {
                     ))
                 }
             };
+            let velocity = vec3(b.vector_or("velocity", [0.0; 3])?);
             fluid.push(FluidBlock {
                 name: e.key.clone(),
                 shape,
-                velocity: vec3(b.vector_or("velocity", [0.0; 3])?),
+                velocity,
+                hydrostatic: b.boolean_or("hydrostatic", velocity == Vec3::zeros())?,
             });
         }
         if fluid.is_empty() {
@@ -185,32 +177,52 @@ impl Geometry {
     }
 
     /// Seeds particles on the lattice of spacing `dx`: a lattice point becomes a particle of the
-    /// first block containing it, unless it lies within `dx/2` of an obstacle or outside the
-    /// domain. Particles are created in lattice order (x fastest), ids 0..N−1.
-    pub fn seed(&self, dx: Real, rho0: Real) -> ParticleSet {
+    /// first block containing it, unless it belongs to an obstacle
+    /// ([`crate::solver::boundary::particles_akinci2012::in_obstacle`], shared with the boundary
+    /// sampling) or lies outside the domain. Particles are created in lattice order (x fastest),
+    /// ids 0..N−1; the second vector holds each particle's block index.
+    pub fn seed(&self, dx: Real, rho0: Real) -> (ParticleSet, Vec<u32>) {
         let mut set = ParticleSet::default();
+        let mut block_of = Vec::new();
         let d = &self.domain;
         let n = |k: usize| ((d.max[k] - d.min[k]) / dx).floor() as usize;
         let (nx, ny, nz) = (n(0), n(1), n(2));
-        let margin = 0.5 * dx * 0.999;
         for k in 0..nz {
             for j in 0..ny {
                 for i in 0..nx {
                     let x =
                         d.min + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dx;
-                    let Some(b) = self.fluid.iter().find(|b| b.shape.contains(&x)) else {
+                    let Some(bi) = self.fluid.iter().position(|b| b.shape.contains(&x)) else {
                         continue;
                     };
-                    let in_solid = self.obstacles.iter().any(|(_, o)| {
-                        (0..3).all(|a| x[a] > o.min[a] - margin && x[a] < o.max[a] + margin)
-                    });
+                    let in_solid = self.obstacles.iter().any(|(_, o)| in_obstacle(&x, o, dx));
                     if !in_solid {
-                        set.push(x, b.velocity, rho0);
+                        set.push(x, self.fluid[bi].velocity, rho0);
+                        block_of.push(bi as u32);
                     }
                 }
             }
         }
-        set
+        (set, block_of)
+    }
+
+    /// The resting columns of the hydrostatic initial state: for each block, its top and
+    /// bottom along `−g` (`None` for blocks that start without it).
+    pub fn columns(&self, g: [f64; 3]) -> Vec<Option<Column>> {
+        let gv = vec3(g);
+        if gv.norm() == 0.0 {
+            return vec![None; self.fluid.len()];
+        }
+        let up = -gv.normalize();
+        self.fluid
+            .iter()
+            .map(|b| {
+                b.hydrostatic.then(|| Column {
+                    top: b.shape.top(&up),
+                    bottom: -b.shape.top(&(-up)),
+                })
+            })
+            .collect()
     }
 
     /// Height H of the tallest fluid block above the domain floor, along −g.

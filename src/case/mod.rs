@@ -5,11 +5,17 @@
 pub mod control;
 pub mod foam;
 pub mod geometry;
+pub mod methods;
 pub mod physical;
 pub mod sph_dict;
 pub mod surface_dict;
 pub mod time_name;
 
+use crate::math::vec3;
+use crate::particles::ParticleSet;
+use crate::solver::boundary::walls::Walls;
+use crate::solver::hydrostatic_start::{self, Column};
+use crate::solver::Setup;
 use foam::FoamError;
 use std::path::{Path, PathBuf};
 
@@ -50,6 +56,57 @@ pub struct Case {
 }
 
 impl Case {
+    /// The solver's set-up: the methods of sphDict with the physical properties, the walls
+    /// of geometryDict and the time-step controls of controlDict.
+    pub fn solver_setup(&self) -> Setup {
+        Setup::new(
+            &self.sph.methods,
+            self.sph.spacing,
+            self.sph.support,
+            self.physical.rho0,
+            vec3(self.physical.g),
+            Walls {
+                domain: self.geometry.domain,
+                obstacles: self.geometry.obstacles.iter().map(|(_, b)| *b).collect(),
+            },
+            self.control.max_co,
+            self.control.max_delta_t,
+        )
+    }
+
+    /// The particles of a fresh start: the blocks seeded on the lattice, resting blocks in
+    /// their hydrostatic state.
+    pub fn initial_particles(&self, setup: &Setup) -> ParticleSet {
+        let (mut ps, block_of) = self.geometry.seed(setup.spacing, setup.rho0);
+        let cols = self.geometry.columns(self.physical.g);
+        let index: Vec<u32> = {
+            // block → column index, u32::MAX for blocks without a hydrostatic start
+            let mut k = 0u32;
+            cols.iter()
+                .map(|c| match c {
+                    Some(_) => {
+                        k += 1;
+                        k - 1
+                    }
+                    None => u32::MAX,
+                })
+                .collect()
+        };
+        let columns: Vec<Column> = cols.iter().flatten().copied().collect();
+        let column_of: Vec<u32> = block_of.iter().map(|&b| index[b as usize]).collect();
+        hydrostatic_start::apply(
+            !setup.density.continuity(),
+            &mut ps.x,
+            &mut ps.rho,
+            &mut ps.p,
+            &column_of,
+            &columns,
+            &setup.g,
+            &setup.eos,
+        );
+        ps
+    }
+
     /// Reads every dictionary of the case in `dir`.
     pub fn open(dir: &Path) -> Result<Self, CaseError> {
         for f in [

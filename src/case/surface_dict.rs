@@ -2,10 +2,10 @@
 //! are multiples of the case's `particleSpacing`, so refining the simulation refines the mesh.
 
 use super::foam::{Dict, FoamError};
+use super::methods::select;
 use crate::kernel::KernelChoice;
 use crate::math::Real;
-use crate::registry::{select, SURFACE_FAMILIES};
-use crate::surface::{Method, SurfaceParams, YuTurk2010};
+use crate::surface::SurfaceParams;
 
 /// Output formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,25 +56,7 @@ impl SurfaceSettings {
             });
         };
         d.check_keys(KEYS)?;
-        let rp = select(d, &SURFACE_FAMILIES[0])?;
-        params.method = match rp.method {
-            "isotropic" => Method::Isotropic,
-            _ => {
-                let def = YuTurk2010::default();
-                let yt = YuTurk2010 {
-                    lambda: rp.get("lambda").unwrap_or(def.lambda as f64) as Real,
-                    mu: rp.get("mu").unwrap_or(def.mu as f64) as Real,
-                    kr: rp.get("kr").unwrap_or(def.kr as f64) as Real,
-                    ks: rp.get("ks").unwrap_or(def.ks as f64) as Real,
-                    kn: rp.get("kn").unwrap_or(def.kn as f64) as Real,
-                    neps: rp.get("neps").unwrap_or(def.neps as f64).max(0.0) as usize,
-                    radius_factor: rp.get("radiusFactor").unwrap_or(def.radius_factor as f64)
-                        as Real,
-                };
-                yt.validate().map_err(|m| d.error_at("reconstruction", m))?;
-                Method::Anisotropic(yt)
-            }
-        };
+        params.method = select(d, &crate::surface::FAMILY, &())?;
         let kname = d.word_or("kernel", "cubicSpline")?;
         params.kernel = KernelChoice::from_name(kname).ok_or_else(|| {
             d.error_at(

@@ -6,6 +6,18 @@
 
 use super::KernelSet;
 use crate::math::{Real, Vec3, PI};
+use crate::registry::{Entry, Method};
+
+/// Registry entry: `kernel { type {}; }` for this set.
+pub(crate) const ENTRY: Entry<super::KernelChoice, ()> = Entry {
+    method: Method {
+        name: <CubicSpline as KernelSet>::NAME,
+        summary: "M4 cubic B-spline for all terms, Brookshaw Laplacian",
+        citation: "Monaghan 1992 eq. 2.6; Brookshaw 1985",
+        params: &[],
+    },
+    build: |_, _| Ok(super::KernelChoice::CubicSpline),
+};
 
 /// Cubic B-spline kernel set.
 #[derive(Debug, Clone, Copy)]

@@ -24,6 +24,7 @@ pub use muller2003::Muller2003;
 pub use wendland_c2_dehnen2012::WendlandC2;
 
 use crate::math::{Real, Vec3};
+use crate::registry::Family;
 
 /// A family of SPH kernel functions with a common support radius.
 pub trait KernelSet: Copy + Send + Sync + 'static {
@@ -58,6 +59,17 @@ pub trait KernelSet: Copy + Send + Sync + 'static {
     /// Derivative dW/dr of the value kernel (for gradient checks and colour-field normals).
     fn dw_dr(&self, r: Real) -> Real;
 }
+
+/// The `kernel` family of `system/sphDict`: one line per kernel set.
+pub static FAMILY: Family<KernelChoice, ()> = Family {
+    key: "kernel",
+    default: "muller2003",
+    entries: &[
+        muller2003::ENTRY,
+        cubic_spline_monaghan1992::ENTRY,
+        wendland_c2_dehnen2012::ENTRY,
+    ],
+};
 
 /// Stable names of the kernel sets, for the registry and error messages.
 pub const KERNEL_NAMES: [&str; 3] = [Muller2003::NAME, CubicSpline::NAME, WendlandC2::NAME];

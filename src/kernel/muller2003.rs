@@ -5,6 +5,18 @@
 
 use super::KernelSet;
 use crate::math::{Real, Vec3, PI};
+use crate::registry::{Entry, Method};
+
+/// Registry entry: `kernel { type muller2003; }`.
+pub(crate) const ENTRY: Entry<super::KernelChoice, ()> = Entry {
+    method: Method {
+        name: <Muller2003 as KernelSet>::NAME,
+        summary: "poly6 for densities, spiky gradient for pressure, viscosity-kernel Laplacian",
+        citation: "Müller, Charypar & Gross 2003, eqs. 20-22",
+        params: &[],
+    },
+    build: |_, _| Ok(super::KernelChoice::Muller2003),
+};
 
 /// Müller et al. (2003) kernel triple: poly6 / spiky / viscosity.
 #[derive(Debug, Clone, Copy)]

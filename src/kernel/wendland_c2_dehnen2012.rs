@@ -6,6 +6,18 @@
 
 use super::KernelSet;
 use crate::math::{Real, Vec3, PI};
+use crate::registry::{Entry, Method};
+
+/// Registry entry: `kernel { type {}; }` for this set.
+pub(crate) const ENTRY: Entry<super::KernelChoice, ()> = Entry {
+    method: Method {
+        name: <WendlandC2 as KernelSet>::NAME,
+        summary: "Wendland C2 for all terms (no pairing instability), Brookshaw Laplacian",
+        citation: "Wendland 1995; Dehnen & Aly 2012 Table 1",
+        params: &[],
+    },
+    build: |_, _| Ok(super::KernelChoice::WendlandC2),
+};
 
 /// Wendland C2 kernel set.
 #[derive(Debug, Clone, Copy)]

@@ -13,23 +13,74 @@
 //! the buffers have grown on the first step.
 
 pub mod boundary;
+pub mod density_diffusion;
 pub mod eos;
-pub mod forces;
+pub mod hydrostatic_start;
+pub mod integrator;
+pub mod pressure_force;
+pub mod surface_tension;
 pub mod time_step;
+pub mod viscosity;
 
-use crate::case::sph_dict::{Boundary, Integrator, PressureForce, SurfaceTension, Viscosity};
-use crate::case::Case;
 use crate::kernel::{KernelChoice, KernelSet};
-use crate::math::{vec3, Real, Vec3};
+use crate::math::{Real, Vec3};
 use crate::neighbors::CellGrid;
 use crate::particles::{ParticleSet, PermuteScratch};
+use boundary::friction::Friction;
+use boundary::particles_akinci2012::BoundaryParticles;
 use boundary::penalty::Penalty;
 use boundary::wall_weight_harada2007::WallWeight;
 use boundary::walls::Walls;
-use eos::EosCoeffs;
-use forces::surface_tension_muller2003::ColourSums;
+use boundary::Boundary;
+use density_diffusion::DensityDiffusion;
+use eos::{Eos, EosCoeffs};
+use integrator::Integrator;
+use pressure_force::PressureForce;
 use rayon::prelude::*;
+use surface_tension::muller2003::ColourSums;
+use surface_tension::SurfaceTension;
 use time_step::StepLimits;
+use viscosity::Viscosity;
+
+/// Quantities of the rest of a case that the methods' derived defaults use, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MethodContext {
+    /// Δx [m]
+    pub spacing: f64,
+    /// h [m]
+    pub support: f64,
+    /// |g| [m/s²]
+    pub g: f64,
+    /// Height of the tallest fluid block above the floor [m].
+    pub fluid_height: f64,
+    /// ν of the physical properties [m²/s].
+    pub nu: f64,
+    /// σ of the physical properties [N/m].
+    pub sigma: f64,
+}
+
+/// The methods a run uses, each with its resolved parameters (what `system/sphDict` selects).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Methods {
+    /// Kernel set.
+    pub kernel: KernelChoice,
+    /// Equation of state.
+    pub eos: Eos,
+    /// Summation or continuity density, with its diffusion term.
+    pub density: DensityDiffusion,
+    /// Pressure force.
+    pub pressure_force: PressureForce,
+    /// Viscosity.
+    pub viscosity: Viscosity,
+    /// Surface tension.
+    pub surface_tension: SurfaceTension,
+    /// Boundary handling.
+    pub boundary: Boundary,
+    /// Wall friction (boundary particles only).
+    pub friction: Friction,
+    /// Integrator.
+    pub integrator: Integrator,
+}
 
 /// Particles per parallel work item.
 const CHUNK: usize = 256;
@@ -39,7 +90,7 @@ const CHUNK: usize = 256;
 /// distance checks, not the kernel evaluations, dominate the neighbour loops.
 const CELL_FRACTION: Real = 0.5;
 
-/// The numerical set-up of a run, in working precision, derived once from the case.
+/// The numerical set-up of a run, in working precision.
 #[derive(Debug, Clone)]
 pub struct Setup {
     /// Kernel set.
@@ -58,6 +109,8 @@ pub struct Setup {
     pub eos: EosCoeffs,
     /// Speed of sound c [m/s].
     pub sound_speed: Real,
+    /// Summation or continuity density.
+    pub density: DensityDiffusion,
     /// Pressure force.
     pub pressure_force: PressureForce,
     /// Viscosity.
@@ -66,6 +119,8 @@ pub struct Setup {
     pub surface_tension: SurfaceTension,
     /// Walls.
     pub boundary: Boundary,
+    /// Kinematic viscosity of the no-slip wall force [m²/s]; 0 for slip walls.
+    pub wall_nu: Real,
     /// Integrator.
     pub integrator: Integrator,
     /// Solid surfaces.
@@ -75,48 +130,58 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// Derives the set-up from a case.
-    pub fn from_case(case: &Case) -> Self {
-        let s = &case.sph;
-        let rho0 = case.physical.rho0 as Real;
-        let h = s.support as Real;
-        let dx = s.spacing as Real;
-        let mass = crate::with_kernel!(s.kernel, K => lattice_mass(&K::new(h), dx, rho0));
-        let c = s.eos.sound_speed();
-        let nu = match s.viscosity {
+    /// The set-up of `methods` for spacing `dx` and support `h` [m], rest density `rho0`,
+    /// gravity `g`, the solid `walls`, the Courant number `max_co` and the step cap `max_dt`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        methods: &Methods,
+        dx: f64,
+        h: f64,
+        rho0: f64,
+        g: Vec3,
+        walls: Walls,
+        max_co: f64,
+        max_dt: f64,
+    ) -> Self {
+        let mass = crate::with_kernel!(methods.kernel, K => lattice_mass(&K::new(h as Real), dx as Real, rho0 as Real));
+        let c = methods.eos.sound_speed();
+        let nu = match methods.viscosity {
             Viscosity::Muller2003 { nu } => nu,
             _ => 0.0,
         };
-        let wall_stiffness = match s.boundary {
+        let wall_stiffness = match methods.boundary {
             Boundary::Penalty { stiffness, .. } => stiffness,
             _ => 0.0,
         };
+        let wall_nu = match (methods.boundary, methods.friction) {
+            (Boundary::Particles { .. }, Friction::NoSlip { nu }) => nu,
+            _ => 0.0,
+        };
         Self {
-            kernel: s.kernel,
-            spacing: dx,
-            h,
+            kernel: methods.kernel,
+            spacing: dx as Real,
+            h: h as Real,
             mass,
-            rho0,
-            g: vec3(case.physical.g),
-            eos: EosCoeffs::new(&s.eos, case.physical.rho0),
+            rho0: rho0 as Real,
+            g,
+            eos: EosCoeffs::new(&methods.eos, rho0),
             sound_speed: c as Real,
-            pressure_force: s.pressure_force,
-            viscosity: s.viscosity,
-            surface_tension: s.surface_tension,
-            boundary: s.boundary,
-            integrator: s.integrator,
-            walls: Walls {
-                domain: case.geometry.domain,
-                obstacles: case.geometry.obstacles.iter().map(|(_, b)| *b).collect(),
-            },
+            density: methods.density,
+            pressure_force: methods.pressure_force,
+            viscosity: methods.viscosity,
+            surface_tension: methods.surface_tension,
+            boundary: methods.boundary,
+            wall_nu: wall_nu as Real,
+            integrator: methods.integrator,
+            walls,
             limits: StepLimits {
-                max_co: case.control.max_co,
-                spacing: s.spacing,
-                support: s.support,
+                max_co,
+                spacing: dx,
+                support: h,
                 sound_speed: c,
-                nu,
+                nu: nu.max(wall_nu),
                 wall_stiffness,
-                max_dt: case.control.max_delta_t,
+                max_dt,
             },
         }
     }
@@ -173,12 +238,15 @@ pub trait Stepper: Send {
     fn extremes(&self) -> (f64, f64);
     /// Integrates by `dt` and checks stability.
     fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError>;
-    /// Shepard-interpolated `(p, U, rho)` at `x` from the last computed state; `None` in air.
+    /// Shepard-interpolated `(p, U, rho)` at `x` from the last computed state, the pressure
+    /// with the hydrostatic correction of Adami et al. (2012, eq. 27); `None` in air.
     fn sample(&self, x: &Vec3) -> Option<(Real, Vec3, Real)>;
     /// The set-up.
     fn setup(&self) -> &Setup;
     /// Bytes held by particle arrays, accelerations and the grid.
     fn memory_bytes(&self) -> usize;
+    /// The boundary particles, when the boundary method has them.
+    fn boundary(&self) -> Option<&BoundaryParticles>;
 }
 
 /// Builds the stepper for the case's kernel (dispatched once here).
@@ -196,6 +264,12 @@ pub struct Sph<K: KernelSet> {
     perm: Vec<u32>,
     scratch: PermuteScratch,
     wall_weight: Option<WallWeight>,
+    /// Boundary particles (`boundary akinci2012`).
+    bnd: Option<BoundaryParticles>,
+    /// `dρ/dt` of every particle (continuity density).
+    drho: Vec<Real>,
+    /// The step [s] whose density update is still due (continuity density).
+    pending_dt: Real,
     /// `p/ρ²` of every particle, from the density pass.
     p_over_rho2: Vec<Real>,
 }
@@ -217,15 +291,29 @@ impl<K: KernelSet> Sph<K> {
             } => Some(WallWeight::new(&k, setup.mass, setup.spacing)),
             _ => None,
         };
+        let bnd = match setup.boundary {
+            Boundary::Particles { layers } => Some(BoundaryParticles::sample_boxes(
+                &setup.walls.domain,
+                &setup.walls.obstacles,
+                setup.spacing,
+                layers,
+                setup.mass,
+                h * CELL_FRACTION,
+            )),
+            _ => None,
+        };
         Self {
             k,
             setup,
+            bnd,
             acc: vec![Vec3::zeros(); particles.len()],
             ps: particles,
             grid,
             perm: Vec::new(),
             scratch: PermuteScratch::default(),
             wall_weight,
+            drho: Vec::new(),
+            pending_dt: 0.0,
             p_over_rho2: Vec::new(),
         }
     }
@@ -239,8 +327,13 @@ impl<K: KernelSet> Sph<K> {
             &self.setup.eos,
         );
         let (walls, ww) = (&self.setup.walls, self.wall_weight.as_ref());
+        let bnd = self.bnd.as_ref();
         let x = &self.ps.x;
         self.p_over_rho2.resize(x.len(), 0.0);
+        if self.setup.density.continuity() {
+            self.continuity_density();
+            return;
+        }
         self.ps
             .rho
             .par_chunks_mut(CHUNK)
@@ -257,11 +350,95 @@ impl<K: KernelSet> Sph<K> {
                         r += ww.box_density(walls.domain_distances(&x[i], h));
                         walls.for_each_obstacle_contact(&x[i], h, |d, _| r += ww.density(d));
                     }
+                    if let Some(b) = bnd {
+                        let mut sb: Real = 0.0;
+                        b.for_each_neighbor(&x[i], h, |j, _, r2| sb += b.psi[j] * k.w(r2));
+                        r += sb;
+                    }
                     rho[l] = r;
                     p[l] = eos::pressure(eos, r);
                     pr2[l] = p[l] / (r * r);
                 }
             });
+    }
+
+    /// Continuity density, integrated symplectically: `ρ^{n+1} = ρ^n + Δt^n dρ/dt(x^{n+1},
+    /// v^{n+1})`, evaluated here, after `advance` moved the particles with the new velocities
+    /// (evaluated with the old velocities instead, the density–velocity update is explicit
+    /// Euler for sound waves and grows without bound). Then `p = EOS(ρ)`.
+    fn continuity_density(&mut self) {
+        let (k, grid, st) = (&self.k, &self.grid, &self.setup);
+        let (h, m, eos, g) = (st.h, st.mass, &st.eos, st.g);
+        let dt = self.pending_dt;
+        let hydro = matches!(st.density, DensityDiffusion::Fourtakas2019 { .. });
+        // D_i = 2 δ ℓ c Σ ψ_ij (x_ji·∇W)/r² m/ρ_j, ℓ = h/2
+        let diff_coef = 2.0 * st.density.delta() as Real * (0.5 * h) * st.sound_speed * m;
+        let rho0_over_c2 = st.rho0 / (st.sound_speed * st.sound_speed);
+        let bnd = self.bnd.as_ref();
+        let (x, v, rho) = (&self.ps.x, &self.ps.v, &self.ps.rho);
+        self.drho.resize(x.len(), 0.0);
+        if dt > 0.0 {
+            self.drho
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(|(c, out)| {
+                    for l in 0..out.len() {
+                        let i = c * CHUNK + l;
+                        let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+                        let (mut div, mut diff) = (0.0 as Real, 0.0 as Real);
+                        grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
+                            if j == i || r2 <= 1e-24 {
+                                return;
+                            }
+                            let inv_r = 1.0 / r2.sqrt();
+                            let gs = k.grad_scale(r2 * inv_r, inv_r);
+                            div += (vi - v[j]).dot(&xij) * gs;
+                            let psi = if hydro {
+                                density_diffusion::fourtakas2019::psi(
+                                    rhoi,
+                                    rho[j],
+                                    &g,
+                                    &xij,
+                                    rho0_over_c2,
+                                )
+                            } else {
+                                density_diffusion::molteni_colagrossi2009::psi(rhoi, rho[j])
+                            };
+                            // (x_ji·∇W)/r² = −grad_scale
+                            diff -= psi * gs / rho[j];
+                        });
+                        let mut bdiv: Real = 0.0;
+                        if let Some(b) = bnd {
+                            b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                                if r2 <= 1e-24 {
+                                    return;
+                                }
+                                let inv_r = 1.0 / r2.sqrt();
+                                bdiv += b.psi[j] * vi.dot(&xib) * k.grad_scale(r2 * inv_r, inv_r);
+                            });
+                        }
+                        out[l] = m * div + bdiv + diff_coef * diff;
+                    }
+                });
+        }
+        let drho = &self.drho;
+        self.p_over_rho2.resize(x.len(), 0.0);
+        self.ps
+            .rho
+            .par_chunks_mut(CHUNK)
+            .zip(self.ps.p.par_chunks_mut(CHUNK))
+            .zip(self.p_over_rho2.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, ((rho, p), pr2))| {
+                for l in 0..rho.len() {
+                    if dt > 0.0 {
+                        rho[l] += dt * drho[c * CHUNK + l];
+                    }
+                    p[l] = eos::pressure(eos, rho[l]);
+                    pr2[l] = p[l] / (rho[l] * rho[l]);
+                }
+            });
+        self.pending_dt = 0.0;
     }
 
     fn forces(&mut self) {
@@ -301,10 +478,12 @@ impl<K: KernelSet> Sph<K> {
                 damping: damping as Real,
                 max_acceleration: max_acceleration as Real,
             }),
-            Boundary::Reflect { .. } => None,
+            _ => None,
         };
         let (g, walls) = (st.g, &st.walls);
         let muller_pressure = st.pressure_force == PressureForce::Muller2003;
+        let bnd = self.bnd.as_ref();
+        let wall_nu = st.wall_nu;
         self.acc
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -325,22 +504,15 @@ impl<K: KernelSet> Sph<K> {
                         let r = r2 * inv_r;
                         let gw = xij * k.grad_scale(r, inv_r);
                         a_p += if muller_pressure {
-                            forces::pressure_muller2003::pair(pi, p[j], rho[j], gw)
+                            pressure_force::muller2003::pair(pi, p[j], rho[j], gw)
                         } else {
-                            forces::pressure_becker2007::pair(pi_rho2, pr2[j], gw)
+                            pressure_force::becker2007::pair(pi_rho2, pr2[j], gw)
                         };
                         match visc_kind {
-                            1 => {
-                                a_v += forces::viscosity_muller2003::pair(
-                                    &vi,
-                                    &v[j],
-                                    rho[j],
-                                    k.lap_w(r),
-                                )
-                            }
+                            1 => a_v += viscosity::muller2003::pair(&vi, &v[j], rho[j], k.lap_w(r)),
                             2 => {
                                 a_v += gw
-                                    * forces::viscosity_monaghan1992::pair_weight(
+                                    * viscosity::artificial_monaghan1992::pair_weight(
                                         &(vi - v[j]),
                                         &xij,
                                         r2,
@@ -352,7 +524,7 @@ impl<K: KernelSet> Sph<K> {
                         }
                         match st_kind {
                             1 => colour.add(m / rho[j], xij * (k.dw_dr(r) * inv_r), k.lap_value(r)),
-                            2 => coh += forces::surface_tension_becker2007::pair(&xij, k.w(r2)),
+                            2 => coh += surface_tension::becker2007::pair(&xij, k.w(r2)),
                             _ => {}
                         }
                     });
@@ -372,6 +544,26 @@ impl<K: KernelSet> Sph<K> {
                         2 => coh * (-st_coef),
                         _ => Vec3::zeros(),
                     };
+                    if let Some(b) = bnd {
+                        let (mut a_b, mut a_w) = (Vec3::zeros(), Vec3::zeros());
+                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                            if r2 <= 1e-24 {
+                                return;
+                            }
+                            let inv_r = 1.0 / r2.sqrt();
+                            let r = r2 * inv_r;
+                            let gw = xib * k.grad_scale(r, inv_r);
+                            a_b += gw * (b.psi[j] * (pi_rho2 + b.p_over_rho2[j]));
+                            if wall_nu > 0.0 {
+                                a_w +=
+                                    boundary::no_slip_morris1997::pair(b.psi[j], &vi, k.lap_w(r));
+                            }
+                        });
+                        a -= a_b;
+                        if wall_nu > 0.0 {
+                            a += a_w * (wall_nu / rhoi);
+                        }
+                    }
                     out[l] = match &penalty {
                         Some(pen) => pen.acceleration(walls, &xi, &vi, a),
                         None => a,
@@ -391,6 +583,18 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.ps.permute(&self.perm, &mut self.scratch);
         self.acc.resize(self.ps.len(), Vec3::zeros());
         self.density_and_pressure();
+        if let Some(b) = self.bnd.as_mut() {
+            let ps = &self.ps;
+            b.extrapolate_pressure(
+                &self.k,
+                &self.grid,
+                &ps.x,
+                &ps.p,
+                &ps.rho,
+                &self.setup.g,
+                &self.setup.eos,
+            );
+        }
         self.forces();
     }
 
@@ -418,7 +622,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
         let st = &self.setup;
         let restitution = match st.boundary {
             Boundary::Reflect { restitution } => Some(restitution as Real),
-            Boundary::Penalty { .. } => None,
+            _ => None,
         };
         let integrator = st.integrator;
         let walls = &st.walls;
@@ -428,20 +632,15 @@ impl<K: KernelSet> Stepper for Sph<K> {
             .zip(self.ps.v.par_iter_mut())
             .zip(self.acc.par_iter())
             .for_each(|((x, v), a)| {
-                match integrator {
-                    Integrator::SymplecticEuler => {
-                        *v += a * dt;
-                        *x += *v * dt;
-                    }
-                    Integrator::ExplicitEuler => {
-                        *x += *v * dt;
-                        *v += a * dt;
-                    }
-                }
+                integrator.update(x, v, a, dt);
                 if let Some(e) = restitution {
                     boundary::reflection::reflect(walls, e, x, v);
                 }
             });
+        if st.density.continuity() {
+            // the density follows at the next `compute`, from the new velocities
+            self.pending_dt = dt;
+        }
         // stability: the offending particle with the smallest id, so the message is reproducible
         let lo = walls.domain.min - Vec3::repeat(st.h);
         let hi = walls.domain.max + Vec3::repeat(st.h);
@@ -476,12 +675,15 @@ impl<K: KernelSet> Stepper for Sph<K> {
 
     fn sample(&self, x: &Vec3) -> Option<(Real, Vec3, Real)> {
         let (mut wsum, mut p, mut u, mut rho) = (0.0, 0.0, Vec3::zeros(), 0.0);
-        let m = self.setup.mass;
+        let (m, g) = (self.setup.mass, self.setup.g);
         self.grid
-            .for_each_neighbor(&self.ps.x, x, self.setup.h, |j, _, r2| {
+            .for_each_neighbor(&self.ps.x, x, self.setup.h, |j, xj, r2| {
                 let w = m / self.ps.rho[j] * self.k.w(r2);
                 wsum += w;
-                p += w * self.ps.p[j];
+                // each neighbour's pressure carried hydrostatically to the probe point
+                // (Adami, Hu & Adams 2012, eq. 27, for a point at rest): no bias from a
+                // one-sided neighbourhood at a wall or the free surface
+                p += w * (self.ps.p[j] + self.ps.rho[j] * g.dot(&xj));
                 u += self.ps.v[j] * w;
                 rho += w * self.ps.rho[j];
             });
@@ -489,11 +691,19 @@ impl<K: KernelSet> Stepper for Sph<K> {
         if wsum < 0.25 {
             return None;
         }
-        Some((p / wsum, u / wsum, rho / wsum))
+        let mut p = p / wsum;
+        if self.setup.eos.clamp {
+            p = p.max(0.0);
+        }
+        Some((p, u / wsum, rho / wsum))
     }
 
     fn setup(&self) -> &Setup {
         &self.setup
+    }
+
+    fn boundary(&self) -> Option<&BoundaryParticles> {
+        self.bnd.as_ref()
     }
 
     fn memory_bytes(&self) -> usize {
@@ -502,6 +712,8 @@ impl<K: KernelSet> Stepper for Sph<K> {
             + self.grid.memory_bytes()
             + self.perm.capacity() * 4
             + self.p_over_rho2.capacity() * 4
+            + self.drho.capacity() * 4
             + self.scratch.memory_bytes()
+            + self.bnd.as_ref().map_or(0, |b| b.memory_bytes())
     }
 }

@@ -64,6 +64,84 @@ use super::colour_field::Splat;
 use super::eigen3::sym_eigen3;
 use crate::math::{Mat3, Real, Vec3};
 use crate::neighbors::CellGrid;
+use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
+
+/// Registry entry `anisotropic` of the `reconstruction` family.
+pub(super) const ENTRY: Entry<super::Method, ()> = Entry {
+    method: Method {
+        name: "anisotropic",
+        summary: "Yu & Turk kernels: smoothed centres, WPCA covariance, stretched ellipsoids",
+        citation: "Yu & Turk 2010, sec. 3-4 (eqs. 6, 7, 15); Taubin 1995 for mu",
+        params: &[
+            param(
+                "lambda",
+                "-",
+                Value(0.9),
+                Range::Closed(0.0, 1.0),
+                "centre smoothing weight λ (paper's value)",
+            ),
+            param(
+                "mu",
+                "-",
+                Value(-0.95),
+                Range::Closed(-10.0, 0.0),
+                "inflating second smoothing step (Taubin λ|μ) against shrinkage; 0 = paper",
+            ),
+            param(
+                "kr",
+                "-",
+                Value(4.0),
+                Range::Closed(1.0, 1e6),
+                "largest stretch ratio σ1/σk (paper's value)",
+            ),
+            param(
+                "ks",
+                "-",
+                Value(1.0),
+                Range::Positive,
+                "kernel scale relative to a full neighbourhood (interior kernels = isotropic)",
+            ),
+            param(
+                "kn",
+                "-",
+                Value(0.5),
+                Range::Positive,
+                "support factor of sparse particles (paper's value)",
+            ),
+            param(
+                "neps",
+                "-",
+                Value(25.0),
+                Range::NonNegative,
+                "neighbour count at or below which a particle is sparse (paper's value)",
+            ),
+            param(
+                "radiusFactor",
+                "-",
+                Value(2.0),
+                Range::Positive,
+                "WPCA radius r_i in units of the kernel support h",
+            ),
+        ],
+    },
+    build: |p, _| {
+        let def = YuTurk2010::default();
+        let yt = YuTurk2010 {
+            lambda: p.get_or("lambda", def.lambda as f64) as Real,
+            mu: p.get_or("mu", def.mu as f64) as Real,
+            kr: p.get_or("kr", def.kr as f64) as Real,
+            ks: p.get_or("ks", def.ks as f64) as Real,
+            kn: p.get_or("kn", def.kn as f64) as Real,
+            neps: p.get_or("neps", def.neps as f64).max(0.0) as usize,
+            radius_factor: p.get_or("radiusFactor", def.radius_factor as f64) as Real,
+        };
+        yt.validate().map_err(|message| ParamError {
+            key: "type",
+            message,
+        })?;
+        Ok(super::Method::Anisotropic(yt))
+    },
+};
 
 /// Parameters of the Yu & Turk (2010) anisotropic kernels (see the module table).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -58,7 +58,25 @@ pub use mesh::{topology, Mesh, Topology};
 use crate::kernel::{KernelChoice, KernelSet};
 use crate::math::{Real, Vec3};
 use crate::neighbors::CellGrid;
+use crate::registry::{Entry, Family};
 use colour_field::Splat;
+
+/// The `reconstruction` family of `system/surfaceDict`: one line per method.
+pub static FAMILY: Family<Method, ()> = Family {
+    key: "reconstruction",
+    default: "anisotropic",
+    entries: &[ISOTROPIC, anisotropic_yu_turk2010::ENTRY],
+};
+
+const ISOTROPIC: Entry<Method, ()> = Entry {
+    method: crate::registry::Method {
+        name: "isotropic",
+        summary: "colour field c = Σ m_j/ρ_j W(r − r_j, h) with spherical kernels",
+        citation: "seed report sec. 2; Müller, Charypar & Gross 2003 eq. 15",
+        params: &[],
+    },
+    build: |_, _| Ok(Method::Isotropic),
+};
 use marching_cubes::{assemble, process_block, BlockMesh, Ctx, Scratch};
 use sparse_grid::{build_block_lists, GridSpec, BLOCK};
 

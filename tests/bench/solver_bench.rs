@@ -11,9 +11,11 @@
 //! The seeded lattice is jittered by ±`--jitter` (default 0.25) of the spacing first: on a
 //! perfect lattice the neighbour loops run about twice as fast as in a developed flow.
 //! Run the sizes in separate processes for clean peak-memory figures (`--sizes` with one value).
+//! `--boundaries penalty,akinci2012` runs each size with each boundary method side by side
+//! (default: the case's own).
 
 use sphwater::case::Case;
-use sphwater::solver::{new_stepper, Setup};
+use sphwater::solver::new_stepper;
 use std::time::Instant;
 
 fn vm_hwm_bytes() -> Option<f64> {
@@ -35,6 +37,7 @@ fn main() {
     let mut threads: Option<usize> = None;
     let mut sizes = vec![0.006, 0.0028];
     let mut jitter = 0.25f32;
+    let mut boundaries: Vec<Option<String>> = vec![None];
     let args: Vec<String> = std::env::args().collect();
     let mut i = 1;
     while i < args.len() {
@@ -52,81 +55,94 @@ fn main() {
                     .parse()
                     .expect("--jitter FRACTION of the spacing")
             }
+            "--boundaries" => {
+                boundaries = args[i + 1]
+                    .split(',')
+                    .map(|b| Some(b.to_string()))
+                    .collect()
+            }
             other => panic!("unknown argument {other}"),
         }
         i += 2;
     }
     let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/damBreak");
     println!(
-        "{:>10} {:>10} {:>8} {:>14} {:>12} {:>14}",
-        "spacing", "particles", "steps", "p-steps/s", "ms/step", "peak B/part."
+        "{:>10} {:>12} {:>10} {:>8} {:>14} {:>12} {:>14}",
+        "spacing", "boundary", "particles", "steps", "p-steps/s", "ms/step", "peak B/part."
     );
     for dx in sizes {
-        // a copy of the case with the spacing changed, so every derived default follows it
-        let tmp = tempfile::tempdir().expect("tempdir");
-        for sub in ["system", "constant"] {
-            std::fs::create_dir_all(tmp.path().join(sub)).unwrap();
-            for e in std::fs::read_dir(src.join(sub)).unwrap().flatten() {
-                if e.path().is_file() {
-                    let mut text = std::fs::read_to_string(e.path()).unwrap();
-                    if e.file_name() == "sphDict" {
-                        text = text
-                            .lines()
-                            .map(|l| {
-                                if l.starts_with("particleSpacing") {
-                                    format!("particleSpacing {dx};")
-                                } else {
-                                    l.to_string()
-                                }
-                            })
-                            .collect::<Vec<_>>()
-                            .join("\n");
+        for bnd in &boundaries {
+            // a copy of the case with the spacing changed, so every derived default follows it
+            let tmp = tempfile::tempdir().expect("tempdir");
+            for sub in ["system", "constant"] {
+                std::fs::create_dir_all(tmp.path().join(sub)).unwrap();
+                for e in std::fs::read_dir(src.join(sub)).unwrap().flatten() {
+                    if e.path().is_file() {
+                        let mut text = std::fs::read_to_string(e.path()).unwrap();
+                        if e.file_name() == "sphDict" {
+                            text = text
+                                .lines()
+                                .map(|l| {
+                                    if l.starts_with("particleSpacing") {
+                                        format!("particleSpacing {dx};")
+                                    } else {
+                                        l.to_string()
+                                    }
+                                })
+                                .collect::<Vec<_>>()
+                                .join("\n");
+                            if let Some(b) = bnd {
+                                // a later entry replaces the case's (last definition wins)
+                                text.push_str(&format!("\nboundary {b};\n"));
+                            }
+                        }
+                        std::fs::write(tmp.path().join(sub).join(e.file_name()), text).unwrap();
                     }
-                    std::fs::write(tmp.path().join(sub).join(e.file_name()), text).unwrap();
                 }
             }
-        }
-        let case = Case::open(tmp.path()).expect("case copy");
-        sphwater::app::with_threads(threads, || {
-            let base = vm_rss_bytes().unwrap_or(0.0);
-            let setup = Setup::from_case(&case);
-            let mut ps = case.geometry.seed(setup.spacing, setup.rho0);
-            // A perfect lattice makes every neighbour test predictable and over-reports the
-            // speed of a developed flow (measured: 1.4× on 28 k particles), so the particles
-            // are displaced by up to ±jitter·Δx per axis (deterministic xorshift).
-            let mut state: u64 = 0x2545F4914F6CDD1D;
-            let mut rnd = || {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-            };
-            let amp = 2.0 * jitter * setup.spacing;
-            for x in ps.x.iter_mut() {
-                *x += sphwater::math::Vec3::new(rnd(), rnd(), rnd()) * amp;
-            }
-            let n = ps.len();
-            let limits = setup.limits;
-            let mut s = new_stepper(setup, ps);
-            s.compute();
-            let (mut t, mut k) = (0.0f64, 0u64);
-            let start = Instant::now();
-            while k < steps {
-                let (v, a) = s.extremes();
-                let dt = limits.stable_dt(v, a);
-                s.advance(dt, k + 1, t + dt).expect("stable");
+            let case = Case::open(tmp.path()).expect("case copy");
+            sphwater::app::with_threads(threads, || {
+                let base = vm_rss_bytes().unwrap_or(0.0);
+                let setup = case.solver_setup();
+                let mut ps = case.initial_particles(&setup);
+                // A perfect lattice makes every neighbour test predictable and over-reports the
+                // speed of a developed flow (measured: 1.4× on 28 k particles), so the particles
+                // are displaced by up to ±jitter·Δx per axis (deterministic xorshift).
+                let mut state: u64 = 0x2545F4914F6CDD1D;
+                let mut rnd = || {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+                };
+                let amp = 2.0 * jitter * setup.spacing;
+                for x in ps.x.iter_mut() {
+                    *x += sphwater::math::Vec3::new(rnd(), rnd(), rnd()) * amp;
+                }
+                let n = ps.len();
+                let limits = setup.limits;
+                let mut s = new_stepper(setup, ps);
                 s.compute();
-                t += dt;
-                k += 1;
-            }
-            let wall = start.elapsed().as_secs_f64();
-            let peak = vm_hwm_bytes().unwrap_or(0.0);
-            println!(
-                "{dx:>10} {n:>10} {steps:>8} {:>14.3e} {:>12.2} {:>14.0}",
-                (n as f64 * steps as f64) / wall,
-                1e3 * wall / steps as f64,
-                (peak - base) / n as f64
-            );
-        });
+                let (mut t, mut k) = (0.0f64, 0u64);
+                let start = Instant::now();
+                while k < steps {
+                    let (v, a) = s.extremes();
+                    let dt = limits.stable_dt(v, a);
+                    s.advance(dt, k + 1, t + dt).expect("stable");
+                    s.compute();
+                    t += dt;
+                    k += 1;
+                }
+                let wall = start.elapsed().as_secs_f64();
+                let peak = vm_hwm_bytes().unwrap_or(0.0);
+                println!(
+                    "{dx:>10} {:>12} {n:>10} {steps:>8} {:>14.3e} {:>12.2} {:>14.0}",
+                    bnd.as_deref().unwrap_or("case"),
+                    (n as f64 * steps as f64) / wall,
+                    1e3 * wall / steps as f64,
+                    (peak - base) / n as f64
+                );
+            });
+        }
     }
 }

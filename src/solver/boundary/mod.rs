@@ -1,9 +1,62 @@
-//! Boundary handling for the domain walls and every face of the solid box obstacles.
-//! [`walls`] finds the signed distance and outward normal to each nearby solid surface;
-//! [`reflection`] (elastic/inelastic) and [`penalty`] (damped repulsion) act on them;
-//! [`wall_weight_harada2007`] restores the density a particle misses next to a wall.
+//! Boundary handling for the domain walls and every solid obstacle: the `boundary` family of
+//! `system/sphDict`, and the `wallFriction` family ([`friction`]) of the boundary particles.
+//!
+//! * [`particles_akinci2012`]: static boundary particles sampling the solids, entering the
+//!   density sum and the pressure force with their volumes (the default);
+//! * [`reflection`]: elastic / inelastic velocity reflection (the seed report's walls);
+//! * [`penalty`]: damped repulsion and an acceleration clamp near walls, optionally with the
+//!   [`wall_weight_harada2007`] density correction.
+//!
+//! [`walls`] gives the signed distance and normal to each nearby solid surface, used by the
+//! reflection and penalty methods and by the stability check.
 
+pub mod friction;
+pub mod no_slip_morris1997;
+pub mod particles_akinci2012;
 pub mod penalty;
 pub mod reflection;
 pub mod wall_weight_harada2007;
 pub mod walls;
+
+use super::MethodContext;
+use crate::registry::Family;
+
+/// The `boundary` family: one line per method.
+pub static FAMILY: Family<Boundary, MethodContext> = Family {
+    key: "boundary",
+    default: "akinci2012",
+    entries: &[
+        particles_akinci2012::ENTRY,
+        reflection::ELASTIC,
+        reflection::INELASTIC,
+        penalty::ENTRY,
+    ],
+};
+
+/// Wall handling, as chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Boundary {
+    /// Boundary particles with Akinci et al. (2012) volumes.
+    Particles {
+        /// Layers of boundary particles beyond each solid surface.
+        layers: usize,
+    },
+    /// Reflect with restitution `e` (1 for `elastic`).
+    Reflect {
+        /// e
+        restitution: f64,
+    },
+    /// Damped repulsion within `radius` and an acceleration clamp.
+    Penalty {
+        /// r [m]
+        radius: f64,
+        /// α [1/s²]
+        stiffness: f64,
+        /// β [1/s]
+        damping: f64,
+        /// clamp [m/s²]
+        max_acceleration: f64,
+        /// Harada 2007 wall density
+        wall_weight: bool,
+    },
+}

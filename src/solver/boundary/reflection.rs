@@ -9,6 +9,40 @@
 
 use super::walls::Walls;
 use crate::math::{Real, Vec3};
+use crate::registry::{param, Default::*, Entry, Method, Range};
+use crate::solver::MethodContext;
+
+/// Registry entry `elastic`.
+pub(super) const ELASTIC: Entry<super::Boundary, MethodContext> = Entry {
+    method: Method {
+        name: "elastic",
+        summary: "reflect the velocity v − 2(v·n)n when a particle crosses a wall",
+        citation: "Müller, Charypar & Gross 2003, sec. 7",
+        params: &[],
+    },
+    build: |_, _| Ok(super::Boundary::Reflect { restitution: 1.0 }),
+};
+
+/// Registry entry `inelastic`.
+pub(super) const INELASTIC: Entry<super::Boundary, MethodContext> = Entry {
+    method: Method {
+        name: "inelastic",
+        summary: "reflect with restitution: v − (1 + e)(v·n)n",
+        citation: "seed report sec. 1.5",
+        params: &[param(
+            "restitution",
+            "-",
+            Value(0.3),
+            Range::Closed(0.0, 1.0),
+            "coefficient of restitution e (1 = elastic)",
+        )],
+    },
+    build: |p, _| {
+        Ok(super::Boundary::Reflect {
+            restitution: p.get_or("restitution", 0.3),
+        })
+    },
+};
 
 /// Applies the reflection to one particle after its position update.
 #[inline(always)]

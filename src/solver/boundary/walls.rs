@@ -1,8 +1,7 @@
 //! Distances from a particle to the solid surfaces: the six faces of the domain box (fluid
 //! inside) and the surface of each box obstacle (fluid outside).
 
-use crate::case::geometry::Aabb;
-use crate::math::{Real, Vec3};
+use crate::math::{Aabb, Real, Vec3};
 
 /// The solid surfaces of a case.
 #[derive(Debug, Clone)]

@@ -8,6 +8,18 @@
 //! Müller form needs twice that.
 
 use crate::math::{Real, Vec3};
+use crate::registry::{Entry, Method};
+
+/// Registry entry `becker2007`.
+pub(super) const ENTRY: Entry<super::PressureForce, crate::solver::MethodContext> = Entry {
+    method: Method {
+        name: "becker2007",
+        summary: "−Σ m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W: momentum-conserving and consistent (∇p/ρ)",
+        citation: "Becker & Teschner 2007, eq. 6; Monaghan 1992, eq. 3.3",
+        params: &[],
+    },
+    build: |_, _| Ok(super::PressureForce::Becker2007),
+};
 
 /// `(p_i/ρ_i² + p_j/ρ_j²) ∇W`; the caller multiplies the sum by `−m`. Both quotients are
 /// computed once per particle in the density pass (`p_over_rho2`).

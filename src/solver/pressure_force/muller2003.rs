@@ -7,6 +7,18 @@
 //! It is kept as the seed report's method; `becker2007` is the consistent default.
 
 use crate::math::{Real, Vec3};
+use crate::registry::{Entry, Method};
+
+/// Registry entry `muller2003`.
+pub(super) const ENTRY: Entry<super::PressureForce, crate::solver::MethodContext> = Entry {
+    method: Method {
+        name: "muller2003",
+        summary: "−Σ m_j (p_i + p_j)/(2ρ_j) ∇W / ρ_i: the seed's form; estimates only ½∇p in the interior",
+        citation: "Müller, Charypar & Gross 2003, eq. 10",
+        params: &[],
+    },
+    build: |_, _| Ok(super::PressureForce::Muller2003),
+};
 
 /// `(p_i + p_j)/(2 ρ_j) ∇W`; the caller multiplies the sum by `−m/ρ_i`.
 #[inline(always)]

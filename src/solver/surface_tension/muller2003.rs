@@ -4,6 +4,38 @@
 //! `|n|` exceeds a threshold. Not momentum conserving (Becker & Teschner 2007 §3.3 criticise it).
 
 use crate::math::{Real, Vec3};
+use crate::registry::{param, Default::*, Entry, Method, Range};
+
+/// Registry entry `muller2003`.
+pub(super) const ENTRY: Entry<super::SurfaceTension, crate::solver::MethodContext> = Entry {
+    method: Method {
+        name: "muller2003",
+        summary: "colour-field CSF force −σ ∇²c n/|n| where |n| exceeds a threshold",
+        citation: "Müller, Charypar & Gross 2003, eqs. 15-19",
+        params: &[
+            param(
+                "sigma",
+                "N/m",
+                Derived("sigma of constant/physicalProperties"),
+                Range::NonNegative,
+                "surface tension coefficient override",
+            ),
+            param(
+                "threshold",
+                "1/m",
+                Derived("1/(2 h): surface particles only"),
+                Range::NonNegative,
+                "|n| above which the force acts",
+            ),
+        ],
+    },
+    build: |p, c| {
+        Ok(super::SurfaceTension::Muller2003 {
+            sigma: p.get_or("sigma", c.sigma),
+            threshold: p.get_or("threshold", 0.5 / c.support),
+        })
+    },
+};
 
 /// Running sums of `n` and `∇²c_S` for one particle.
 #[derive(Debug, Clone, Copy, Default)]

@@ -5,6 +5,28 @@
 //! It damps approaching pairs only, which stabilises weakly compressible SPH.
 
 use crate::math::{Real, Vec3};
+use crate::registry::{param, Default::*, Entry, Method, Range};
+
+/// Registry entry `artificial`.
+pub(super) const ENTRY: Entry<super::Viscosity, crate::solver::MethodContext> = Entry {
+    method: Method {
+        name: "artificial",
+        summary: "Monaghan's artificial viscosity Π_ij on approaching pairs, for WCSPH stability",
+        citation: "Monaghan 1992 eq. 4.1; Becker & Teschner 2007 eq. 11",
+        params: &[param(
+            "alpha",
+            "-",
+            Value(0.05),
+            Range::NonNegative,
+            "viscosity coefficient α (ν_eff ≈ α h c / 8)",
+        )],
+    },
+    build: |p, _| {
+        Ok(super::Viscosity::Artificial {
+            alpha: p.get_or("alpha", 0.05),
+        })
+    },
+};
 
 /// The pair weight `min(v_ij·x_ij, 0)/((ρ_i + ρ_j)(|x_ij|² + ε ℓ²))`; the caller adds
 /// `weight · ∇W` and multiplies the sum by `2 α ℓ c m`, which gives `a_i = −Σ m Π_ij ∇W`.

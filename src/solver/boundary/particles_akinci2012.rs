@@ -1,0 +1,306 @@
+//! Boundary particles after Akinci, Ihmsen, Akinci, Solenthaler & Teschner (2012), "Versatile
+//! rigid-fluid coupling for incompressible SPH", ACM TOG 31(4), sec. 3 (eqs. 4–10):
+//!
+//! * The solids are sampled by static particles `b`, each with a volume `V_b` and the
+//!   "mass" `ψ_b = ρ0 V_b` (eq. 5; Akinci's `V_b = 1/Σ_k W_bk` over the boundary samples, eq. 4,
+//!   compensates an irregular single-layer sampling).
+//! * They enter every fluid density sum (eq. 6): `ρ_i = Σ_j m_j W_ij + Σ_b ψ_b W_ib`, so a
+//!   particle next to a wall, an edge or a corner has a complete neighbourhood.
+//! * They enter the pressure force as particles of their own pressure (Akinci 2012 eq. 10 in
+//!   the symmetric form): `a_i −= Σ_b ψ_b (p_i/ρ_i² + p_b/ρ_b²) ∇W_ib`, where `p_b` is
+//!   extrapolated from the fluid around the sample each step after Adami, Hu & Adams (2012),
+//!   "A generalized wall boundary condition for smoothed particle hydrodynamics", JCP 231,
+//!   eq. 27 (a wall at rest): `p_b = Σ_f (p_f + ρ_f g·(x_b − x_f)) W_bf / Σ_f W_bf`, and
+//!   `ρ_b = EOS⁻¹(p_b)`, so a resting column is in equilibrium at the wall too.
+//!
+//! Measured on the resting column (see `docs/methods.md`): Akinci's one-sided term
+//! `ψ_b p_i/ρ_i²` alone carries only half the wall pressure, so the near-wall fluid compresses
+//! (the column sank by 0.45 Δx); mirroring the particle's own pressure onto the wall
+//! (`p_b = p_i`, Band et al. 2018) balances it but is not energy-consistent and fed a growing
+//! oscillation at low viscosity. Adami's extrapolation is both consistent and stable.
+//!
+//! Sampling ([`BoundaryParticles::sample_boxes`]): the domain walls and the box obstacles are
+//! filled, to `layers` lattice spacings beyond their surface, on the very lattice the fluid is
+//! seeded on (`min + (i + ½) Δx`). Lattice points inside a solid become boundary particles,
+//! those outside become fluid, so the fluid and the boundary together form one complete lattice
+//! and every particle, next to walls, edges, corners and obstacles included, starts at the
+//! interior density. On that lattice Akinci's `1/Σ_k W_bk` over a complete neighbourhood is
+//! exactly the lattice volume `m/ρ0`, which is what each sample gets: evaluated over the
+//! boundary samples alone, as the paper does for its single layer, it would count the missing
+//! fluid half of a surface sample's neighbourhood and over-weight a multi-layer wall about 2×.
+//! The solid surface seen by the fluid is the lattice mid-plane, within Δx/2 of the box face.
+
+use crate::kernel::KernelSet;
+use crate::math::{Aabb, Real, Vec3};
+use crate::neighbors::CellGrid;
+use crate::particles::permute;
+use crate::registry::{param, Default::*, Entry, Method, Range};
+use crate::solver::eos::{density_of_pressure, EosCoeffs};
+use crate::solver::MethodContext;
+use rayon::prelude::*;
+
+/// Registry entry `akinci2012`.
+pub(super) const ENTRY: Entry<super::Boundary, MethodContext> = Entry {
+    method: Method {
+        name: "akinci2012",
+        summary: "static boundary particles (layers on the fluid lattice) in the density sum and, with pressures extrapolated from the fluid, in the pressure force",
+        citation: "Akinci et al. 2012, eqs. 4-10; Adami, Hu & Adams 2012, eq. 27",
+        params: &[param(
+            "layers",
+            "-",
+            Derived("ceil(supportFactor): the kernel support"),
+            Range::Count,
+            "layers of boundary particles beyond each solid surface",
+        )],
+    },
+    build: |p, c| {
+        let layers = p.get_or("layers", (c.support / c.spacing - 1e-9).ceil());
+        Ok(super::Boundary::Particles {
+            layers: layers.max(1.0) as usize,
+        })
+    },
+};
+
+/// `true` when lattice point `x` belongs to the box obstacle `o` at spacing `dx`: strictly
+/// within `Δx/2` of it or inside. Fluid seeding and boundary sampling share this test, so a
+/// lattice point is either fluid or solid.
+#[inline]
+pub fn in_obstacle(x: &Vec3, o: &Aabb, dx: Real) -> bool {
+    let margin = 0.5 * dx * 0.999;
+    (0..3).all(|a| x[a] > o.min[a] - margin && x[a] < o.max[a] + margin)
+}
+
+/// Static boundary particles, cell-sorted once, with their own neighbour grid.
+#[derive(Debug, Clone)]
+pub struct BoundaryParticles {
+    /// Positions [m] (cell-sorted).
+    pub x: Vec<Vec3>,
+    /// `ψ_b = ρ0 V_b` [kg].
+    pub psi: Vec<Real>,
+    /// Which solid each sample belongs to: 0 the domain walls, `k + 1` obstacle `k`.
+    pub owner: Vec<u16>,
+    /// Pressure [Pa] extrapolated from the fluid at the last step.
+    pub p: Vec<Real>,
+    /// `p_b/ρ_b²` with `ρ_b = EOS⁻¹(p_b)`, at the last step.
+    pub p_over_rho2: Vec<Real>,
+    grid: CellGrid,
+}
+
+impl BoundaryParticles {
+    /// Samples the walls of `domain` and the `obstacles` on the fluid lattice of spacing `dx`,
+    /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass). `cell` is
+    /// the neighbour-grid cell size.
+    pub fn sample_boxes(
+        domain: &Aabb,
+        obstacles: &[Aabb],
+        dx: Real,
+        layers: usize,
+        psi: Real,
+        cell: Real,
+    ) -> Self {
+        let l = layers as i64;
+        let n: [i64; 3] =
+            std::array::from_fn(|k| ((domain.max[k] - domain.min[k]) / dx).floor() as i64);
+        let dims: [i64; 3] = std::array::from_fn(|k| n[k] + 2 * l);
+        let at = |i: i64, j: i64, k: i64| {
+            domain.min + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dx
+        };
+        // class of every point of the extended lattice: 0 open, 1 domain wall, 2 + o obstacle
+        let idx =
+            |i: i64, j: i64, k: i64| ((i + l) + dims[0] * ((j + l) + dims[1] * (k + l))) as usize;
+        let mut class = vec![0u16; (dims[0] * dims[1] * dims[2]) as usize];
+        for k in -l..n[2] + l {
+            for j in -l..n[1] + l {
+                for i in -l..n[0] + l {
+                    let inside = i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2];
+                    let c = if !inside {
+                        1
+                    } else {
+                        let x = at(i, j, k);
+                        obstacles
+                            .iter()
+                            .position(|o| in_obstacle(&x, o, dx))
+                            .map_or(0, |o| 2 + o as u16)
+                    };
+                    class[idx(i, j, k)] = c;
+                }
+            }
+        }
+        // keep the solid points within `layers` lattice spacings of an open point
+        let reach: Vec<(i64, i64, i64)> = {
+            let mut s = Vec::new();
+            for c in -l..=l {
+                for b in -l..=l {
+                    for a in -l..=l {
+                        if a * a + b * b + c * c <= l * l {
+                            s.push((a, b, c));
+                        }
+                    }
+                }
+            }
+            s
+        };
+        let mut x = Vec::new();
+        let mut owner = Vec::new();
+        for k in -l..n[2] + l {
+            for j in -l..n[1] + l {
+                for i in -l..n[0] + l {
+                    let c = class[idx(i, j, k)];
+                    if c == 0 {
+                        continue;
+                    }
+                    let near_open = reach.iter().any(|&(a, b, cc)| {
+                        let (p, q, r) = (i + a, j + b, k + cc);
+                        p >= 0
+                            && q >= 0
+                            && r >= 0
+                            && p < n[0]
+                            && q < n[1]
+                            && r < n[2]
+                            && class[idx(p, q, r)] == 0
+                    });
+                    if near_open {
+                        x.push(at(i, j, k));
+                        owner.push(c - 1);
+                    }
+                }
+            }
+        }
+        let psi = vec![psi; x.len()];
+        Self::new(x, psi, owner, cell)
+    }
+
+    /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid of `cell`.
+    pub fn new(mut x: Vec<Vec3>, mut psi: Vec<Real>, mut owner: Vec<u16>, cell: Real) -> Self {
+        let mut grid = CellGrid::around(&x, cell);
+        let mut perm = Vec::new();
+        grid.sort(&x, &mut perm);
+        permute(&perm, &mut x, &mut Vec::new());
+        permute(&perm, &mut psi, &mut Vec::new());
+        permute(&perm, &mut owner, &mut Vec::new());
+        let n = x.len();
+        Self {
+            x,
+            psi,
+            owner,
+            p: vec![0.0; n],
+            p_over_rho2: vec![0.0; n],
+            grid,
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// `true` when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Calls `f(b, x − x_b, |x − x_b|²)` for every sample within `radius` of `x`, in a fixed
+    /// order.
+    #[inline(always)]
+    pub fn for_each_neighbor(&self, x: &Vec3, radius: Real, f: impl FnMut(usize, Vec3, Real)) {
+        if !self.x.is_empty() {
+            self.grid.for_each_neighbor(&self.x, x, radius, f);
+        }
+    }
+
+    /// Sets every sample's pressure from the fluid around it (Adami, Hu & Adams 2012, eq. 27,
+    /// for a wall at rest): `p_b = Σ_f (p_f + ρ_f g·(x_b − x_f)) W_bf / Σ_f W_bf`, 0 without
+    /// fluid neighbours and clamped at 0 when the equation of state clamps; and `p_b/ρ_b²` with
+    /// `ρ_b = EOS⁻¹(p_b)`. Each sample gathers over the cell-sorted fluid in grid order, so the
+    /// result does not depend on the thread count.
+    #[allow(clippy::too_many_arguments)]
+    pub fn extrapolate_pressure<K: KernelSet>(
+        &mut self,
+        k: &K,
+        fluid: &CellGrid,
+        x: &[Vec3],
+        p: &[Real],
+        rho: &[Real],
+        g: &Vec3,
+        eos: &EosCoeffs,
+    ) {
+        let h = k.support();
+        let xb = &self.x;
+        self.p
+            .par_iter_mut()
+            .zip(self.p_over_rho2.par_iter_mut())
+            .enumerate()
+            .for_each(|(b, (pb, pr2))| {
+                let (mut ws, mut ps) = (0.0 as Real, 0.0 as Real);
+                fluid.for_each_neighbor(x, &xb[b], h, |f, xbf, r2| {
+                    let w = k.w(r2);
+                    ws += w;
+                    ps += (p[f] + rho[f] * g.dot(&xbf)) * w;
+                });
+                let mut v = if ws > 0.0 { ps / ws } else { 0.0 };
+                if eos.clamp {
+                    v = v.max(0.0);
+                }
+                *pb = v;
+                let rb = density_of_pressure(eos, v as f64) as Real;
+                *pr2 = v / (rb * rb);
+            });
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.x.capacity() * 12
+            + self.psi.capacity() * 4
+            + self.owner.capacity() * 2
+            + (self.p.capacity() + self.p_over_rho2.capacity()) * 4
+            + self.grid.memory_bytes()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::CubicSpline;
+
+    #[test]
+    fn fluid_and_boundary_form_one_complete_lattice() {
+        // a fluid particle in the corner of the domain, next to a floor obstacle's edge: its
+        // fluid neighbours plus the boundary samples must give the interior lattice density
+        let dx = 0.01;
+        let k = CubicSpline::new(2.0 * dx);
+        let m = crate::solver::lattice_mass(&k, dx, 1000.0);
+        let domain = Aabb {
+            min: Vec3::zeros(),
+            max: Vec3::new(0.2, 0.2, 0.2),
+        };
+        let step = Aabb {
+            min: Vec3::new(0.1, 0.0, 0.0),
+            max: Vec3::new(0.12, 0.04, 0.2),
+        };
+        let b = BoundaryParticles::sample_boxes(&domain, &[step], dx, 2, m, dx);
+        let fluid: Vec<Vec3> = (0..20)
+            .flat_map(|k| (0..20).flat_map(move |j| (0..20).map(move |i| (i, j, k))))
+            .map(|(i, j, kk)| Vec3::new(i as f32 + 0.5, j as f32 + 0.5, kk as f32 + 0.5) * dx)
+            .filter(|x| !in_obstacle(x, &step, dx))
+            .collect();
+        let rho = |x: &Vec3| {
+            let mut s = 0.0;
+            for y in &fluid {
+                s += m * k.w((x - y).norm_squared());
+            }
+            b.for_each_neighbor(x, k.support(), |i, _, r2| s += b.psi[i] * k.w(r2));
+            s
+        };
+        let mut worst: f32 = 0.0;
+        for x in &fluid {
+            worst = worst.max((rho(x) - 1000.0).abs());
+        }
+        println!(
+            "{} boundary samples; worst |ρ − ρ0| over {} fluid particles = {worst:.4} kg/m³ (expected < 0.5)",
+            b.len(),
+            fluid.len()
+        );
+        assert!(worst < 0.5);
+        assert!(b.owner.iter().any(|&o| o == 1) && b.owner.iter().any(|&o| o == 0));
+    }
+}
