@@ -11,6 +11,9 @@
 //! Neighbours are always visited in the same order (z row, y row, then particle order), so sums
 //! over neighbours are reproducible bit for bit.
 
+pub mod lists;
+pub use lists::NeighborLists;
+
 use crate::math::{Real, Vec3};
 
 /// A uniform grid of cubic cells over an axis-aligned box, holding cell-sorted particle ranges.

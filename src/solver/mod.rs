@@ -24,7 +24,7 @@ pub mod viscosity;
 
 use crate::kernel::{KernelChoice, KernelSet};
 use crate::math::{Real, Vec3};
-use crate::neighbors::CellGrid;
+use crate::neighbors::{CellGrid, NeighborLists};
 use crate::particles::{ParticleSet, PermuteScratch};
 use boundary::friction::Friction;
 use boundary::particles_akinci2012::BoundaryParticles;
@@ -266,6 +266,10 @@ pub struct Sph<K: KernelSet> {
     wall_weight: Option<WallWeight>,
     /// Boundary particles (`boundary akinci2012`).
     bnd: Option<BoundaryParticles>,
+    /// Fluid neighbours of every particle, built by the density pass.
+    nl: NeighborLists,
+    /// Boundary-particle neighbours of every particle, built by the density pass.
+    bl: NeighborLists,
     /// `dρ/dt` of every particle (continuity density).
     drho: Vec<Real>,
     /// The step [s] whose density update is still due (continuity density).
@@ -306,6 +310,8 @@ impl<K: KernelSet> Sph<K> {
             k,
             setup,
             bnd,
+            nl: NeighborLists::default(),
+            bl: NeighborLists::default(),
             acc: vec![Vec3::zeros(); particles.len()],
             ps: particles,
             grid,
@@ -334,17 +340,29 @@ impl<K: KernelSet> Sph<K> {
             self.continuity_density();
             return;
         }
+        let n = x.len();
+        self.nl.prepare(n, CHUNK);
+        self.bl.prepare(n, CHUNK);
         self.ps
             .rho
             .par_chunks_mut(CHUNK)
             .zip(self.ps.p.par_chunks_mut(CHUNK))
             .zip(self.p_over_rho2.par_chunks_mut(CHUNK))
+            .zip(self.nl.chunks.par_iter_mut().zip(self.bl.chunks.par_iter_mut()))
             .enumerate()
-            .for_each(|(c, ((rho, p), pr2))| {
+            .for_each(|(c, (((rho, p), pr2), (nl, bl)))| {
+                nl.clear();
+                bl.clear();
                 for l in 0..rho.len() {
                     let i = c * CHUNK + l;
                     let mut s: Real = 0.0;
-                    grid.for_each_neighbor(x, &x[i], h, |_, _, r2| s += k.w(r2));
+                    grid.for_each_neighbor(x, &x[i], h, |j, _, r2| {
+                        s += k.w(r2);
+                        if j != i {
+                            nl.idx.push(j as u32);
+                        }
+                    });
+                    nl.end_particle();
                     let mut r = m * s;
                     if let Some(ww) = ww {
                         r += ww.box_density(walls.domain_distances(&x[i], h));
@@ -352,9 +370,13 @@ impl<K: KernelSet> Sph<K> {
                     }
                     if let Some(b) = bnd {
                         let mut sb: Real = 0.0;
-                        b.for_each_neighbor(&x[i], h, |j, _, r2| sb += b.psi[j] * k.w(r2));
+                        b.for_each_neighbor(&x[i], h, |j, _, r2| {
+                            sb += b.psi[j] * k.w(r2);
+                            bl.idx.push(j as u32);
+                        });
                         r += sb;
                     }
+                    bl.end_particle();
                     rho[l] = r;
                     p[l] = eos::pressure(eos, r);
                     pr2[l] = p[l] / (r * r);
@@ -376,51 +398,62 @@ impl<K: KernelSet> Sph<K> {
         let rho0_over_c2 = st.rho0 / (st.sound_speed * st.sound_speed);
         let bnd = self.bnd.as_ref();
         let (x, v, rho) = (&self.ps.x, &self.ps.v, &self.ps.rho);
-        self.drho.resize(x.len(), 0.0);
-        if dt > 0.0 {
-            self.drho
-                .par_chunks_mut(CHUNK)
-                .enumerate()
-                .for_each(|(c, out)| {
-                    for l in 0..out.len() {
-                        let i = c * CHUNK + l;
-                        let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-                        let (mut div, mut diff) = (0.0 as Real, 0.0 as Real);
-                        grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
-                            if j == i || r2 <= 1e-24 {
+        let n = x.len();
+        self.drho.resize(n, 0.0);
+        self.nl.prepare(n, CHUNK);
+        self.bl.prepare(n, CHUNK);
+        self.drho
+            .par_chunks_mut(CHUNK)
+            .zip(self.nl.chunks.par_iter_mut().zip(self.bl.chunks.par_iter_mut()))
+            .enumerate()
+            .for_each(|(c, (out, (nl, bl)))| {
+                nl.clear();
+                bl.clear();
+                for l in 0..out.len() {
+                    let i = c * CHUNK + l;
+                    let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
+                    let (mut div, mut diff) = (0.0 as Real, 0.0 as Real);
+                    grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
+                        if j == i {
+                            return;
+                        }
+                        nl.idx.push(j as u32);
+                        if r2 <= 1e-24 {
+                            return;
+                        }
+                        let inv_r = 1.0 / r2.sqrt();
+                        let gs = k.grad_scale(r2 * inv_r, inv_r);
+                        div += (vi - v[j]).dot(&xij) * gs;
+                        let psi = if hydro {
+                            density_diffusion::fourtakas2019::psi(
+                                rhoi,
+                                rho[j],
+                                &g,
+                                &xij,
+                                rho0_over_c2,
+                            )
+                        } else {
+                            density_diffusion::molteni_colagrossi2009::psi(rhoi, rho[j])
+                        };
+                        // (x_ji·∇W)/r² = −grad_scale
+                        diff -= psi * gs / rho[j];
+                    });
+                    nl.end_particle();
+                    let mut bdiv: Real = 0.0;
+                    if let Some(b) = bnd {
+                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                            bl.idx.push(j as u32);
+                            if r2 <= 1e-24 {
                                 return;
                             }
                             let inv_r = 1.0 / r2.sqrt();
-                            let gs = k.grad_scale(r2 * inv_r, inv_r);
-                            div += (vi - v[j]).dot(&xij) * gs;
-                            let psi = if hydro {
-                                density_diffusion::fourtakas2019::psi(
-                                    rhoi,
-                                    rho[j],
-                                    &g,
-                                    &xij,
-                                    rho0_over_c2,
-                                )
-                            } else {
-                                density_diffusion::molteni_colagrossi2009::psi(rhoi, rho[j])
-                            };
-                            // (x_ji·∇W)/r² = −grad_scale
-                            diff -= psi * gs / rho[j];
+                            bdiv += b.psi[j] * vi.dot(&xib) * k.grad_scale(r2 * inv_r, inv_r);
                         });
-                        let mut bdiv: Real = 0.0;
-                        if let Some(b) = bnd {
-                            b.for_each_neighbor(&xi, h, |j, xib, r2| {
-                                if r2 <= 1e-24 {
-                                    return;
-                                }
-                                let inv_r = 1.0 / r2.sqrt();
-                                bdiv += b.psi[j] * vi.dot(&xib) * k.grad_scale(r2 * inv_r, inv_r);
-                            });
-                        }
-                        out[l] = m * div + bdiv + diff_coef * diff;
                     }
-                });
-        }
+                    bl.end_particle();
+                    out[l] = m * div + bdiv + diff_coef * diff;
+                }
+            });
         let drho = &self.drho;
         self.p_over_rho2.resize(x.len(), 0.0);
         self.ps
@@ -431,9 +464,7 @@ impl<K: KernelSet> Sph<K> {
             .enumerate()
             .for_each(|(c, ((rho, p), pr2))| {
                 for l in 0..rho.len() {
-                    if dt > 0.0 {
-                        rho[l] += dt * drho[c * CHUNK + l];
-                    }
+                    rho[l] += dt * drho[c * CHUNK + l];
                     p[l] = eos::pressure(eos, rho[l]);
                     pr2[l] = p[l] / (rho[l] * rho[l]);
                 }
@@ -442,7 +473,8 @@ impl<K: KernelSet> Sph<K> {
     }
 
     fn forces(&mut self) {
-        let (k, grid, st) = (&self.k, &self.grid, &self.setup);
+        let (k, st) = (&self.k, &self.setup);
+        let (nl, bl) = (&self.nl, &self.bl);
         let (x, v, rho, p, pr2) = (
             &self.ps.x,
             &self.ps.v,
@@ -496,9 +528,12 @@ impl<K: KernelSet> Sph<K> {
                     let mut a_v = Vec3::zeros();
                     let mut coh = Vec3::zeros();
                     let mut colour = ColourSums::default();
-                    grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
-                        if j == i || r2 <= 1e-24 {
-                            return;
+                    for &j in nl.of(i) {
+                        let j = j as usize;
+                        let xij = xi - x[j];
+                        let r2 = xij.norm_squared();
+                        if r2 <= 1e-24 {
+                            continue;
                         }
                         let inv_r = 1.0 / r2.sqrt();
                         let r = r2 * inv_r;
@@ -527,7 +562,7 @@ impl<K: KernelSet> Sph<K> {
                             2 => coh += surface_tension::becker2007::pair(&xij, k.w(r2)),
                             _ => {}
                         }
-                    });
+                    }
                     if st_kind == 1 {
                         // the colour field includes the particle itself: its Laplacian self term
                         // makes ∇²c vanish inside the fluid (Müller et al. 2003, eq. 15)
@@ -546,9 +581,12 @@ impl<K: KernelSet> Sph<K> {
                     };
                     if let Some(b) = bnd {
                         let (mut a_b, mut a_w) = (Vec3::zeros(), Vec3::zeros());
-                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                        for &j in bl.of(i) {
+                            let j = j as usize;
+                            let xib = xi - b.x[j];
+                            let r2 = xib.norm_squared();
                             if r2 <= 1e-24 {
-                                return;
+                                continue;
                             }
                             let inv_r = 1.0 / r2.sqrt();
                             let r = r2 * inv_r;
@@ -558,7 +596,7 @@ impl<K: KernelSet> Sph<K> {
                                 a_w +=
                                     boundary::no_slip_morris1997::pair(b.psi[j], &vi, k.lap_w(r));
                             }
-                        });
+                        }
                         a -= a_b;
                         if wall_nu > 0.0 {
                             a += a_w * (wall_nu / rhoi);
@@ -585,6 +623,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.density_and_pressure();
         if let Some(b) = self.bnd.as_mut() {
             let ps = &self.ps;
+            b.mark_active(&self.bl);
             b.extrapolate_pressure(
                 &self.k,
                 &self.grid,
@@ -715,5 +754,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
             + self.drho.capacity() * 4
             + self.scratch.memory_bytes()
             + self.bnd.as_ref().map_or(0, |b| b.memory_bytes())
+            + self.nl.memory_bytes()
+            + self.bl.memory_bytes()
     }
 }

@@ -11,8 +11,9 @@
 //! The seeded lattice is jittered by ±`--jitter` (default 0.25) of the spacing first: on a
 //! perfect lattice the neighbour loops run about twice as fast as in a developed flow.
 //! Run the sizes in separate processes for clean peak-memory figures (`--sizes` with one value).
-//! `--boundaries penalty,akinci2012` runs each size with each boundary method side by side
-//! (default: the case's own).
+//! `--boundaries penalty+none,akinci2012` runs each size with each boundary method side by side
+//! (default: the case's own); `+METHOD` also sets `densityDiffusion` (`penalty+none` is the
+//! previous default: penalty walls and summation density).
 
 use sphwater::case::Case;
 use sphwater::solver::new_stepper;
@@ -92,8 +93,14 @@ fn main() {
                                 .collect::<Vec<_>>()
                                 .join("\n");
                             if let Some(b) = bnd {
-                                // a later entry replaces the case's (last definition wins)
-                                text.push_str(&format!("\nboundary {b};\n"));
+                                // a later entry replaces the case's (last definition wins);
+                                // `penalty+none` also sets the density method
+                                let mut parts = b.split('+');
+                                let bm = parts.next().unwrap();
+                                text.push_str(&format!("\nboundary {bm};\n"));
+                                if let Some(d) = parts.next() {
+                                    text.push_str(&format!("densityDiffusion {d};\n"));
+                                }
                             }
                         }
                         std::fs::write(tmp.path().join(sub).join(e.file_name()), text).unwrap();

@@ -32,7 +32,7 @@
 
 use crate::kernel::KernelSet;
 use crate::math::{Aabb, Real, Vec3};
-use crate::neighbors::CellGrid;
+use crate::neighbors::{CellGrid, NeighborLists};
 use crate::particles::permute;
 use crate::registry::{param, Default::*, Entry, Method, Range};
 use crate::solver::eos::{density_of_pressure, EosCoeffs};
@@ -83,6 +83,8 @@ pub struct BoundaryParticles {
     pub p: Vec<Real>,
     /// `p_b/ρ_b²` with `ρ_b = EOS⁻¹(p_b)`, at the last step.
     pub p_over_rho2: Vec<Real>,
+    /// Samples with a fluid particle within the support this step (only they need `p_b`).
+    active: Vec<bool>,
     grid: CellGrid,
 }
 
@@ -185,6 +187,7 @@ impl BoundaryParticles {
             owner,
             p: vec![0.0; n],
             p_over_rho2: vec![0.0; n],
+            active: vec![false; n],
             grid,
         }
     }
@@ -208,7 +211,17 @@ impl BoundaryParticles {
         }
     }
 
-    /// Sets every sample's pressure from the fluid around it (Adami, Hu & Adams 2012, eq. 27,
+    /// Marks the samples that appear in the fluid particles' boundary neighbour lists.
+    pub fn mark_active(&mut self, lists: &NeighborLists) {
+        self.active.iter_mut().for_each(|a| *a = false);
+        for c in &lists.chunks {
+            for &b in &c.idx {
+                self.active[b as usize] = true;
+            }
+        }
+    }
+
+    /// Sets every active sample's pressure from the fluid around it (Adami, Hu & Adams 2012, eq. 27,
     /// for a wall at rest): `p_b = Σ_f (p_f + ρ_f g·(x_b − x_f)) W_bf / Σ_f W_bf`, 0 without
     /// fluid neighbours and clamped at 0 when the equation of state clamps; and `p_b/ρ_b²` with
     /// `ρ_b = EOS⁻¹(p_b)`. Each sample gathers over the cell-sorted fluid in grid order, so the
@@ -225,12 +238,16 @@ impl BoundaryParticles {
         eos: &EosCoeffs,
     ) {
         let h = k.support();
-        let xb = &self.x;
+        let (xb, active) = (&self.x, &self.active);
         self.p
             .par_iter_mut()
             .zip(self.p_over_rho2.par_iter_mut())
             .enumerate()
             .for_each(|(b, (pb, pr2))| {
+                if !active[b] {
+                    (*pb, *pr2) = (0.0, 0.0);
+                    return;
+                }
                 let (mut ws, mut ps) = (0.0 as Real, 0.0 as Real);
                 fluid.for_each_neighbor(x, &xb[b], h, |f, xbf, r2| {
                     let w = k.w(r2);
@@ -253,6 +270,7 @@ impl BoundaryParticles {
             + self.psi.capacity() * 4
             + self.owner.capacity() * 2
             + (self.p.capacity() + self.p_over_rho2.capacity()) * 4
+            + self.active.capacity()
             + self.grid.memory_bytes()
     }
 }
