@@ -36,10 +36,21 @@ block; ``rho`` from ``constant/physicalProperties``).  Writes
 probe histories) and prints the table; exits 1 when ``--max-error`` (a
 fraction of the bottom pressure ``rho |g| H``) is exceeded.
 
+``--lobovsky`` compares the wall pressures of ``cases/damBreakLobovsky`` with
+Lobovsky et al. (2014), H = 300 mm: from ``postProcessing/probes/<t0>/p``
+(sensors 1-4 in order) it plots ``p/(rho g H)`` against ``t* = t sqrt(g/H)``
+over the experiment's median and 2.5-97.5 % band (``lobovsky.png``), writes
+``lobovsky.csv`` and prints each sensor's impact time (the first time the
+signal reaches p/(rho g H) = 0.1) and first peak (t* <= 4) against the
+median's, with the peak band. ``--reference`` defaults to the table in
+``CASE/validation/``; ``--max-impact-error`` (a fraction) and
+``--require-peak-in-band`` make it exit 1 when missed.
+
 Examples::
 
     python postprocessing/validation.py cases/damBreakMartinMoyce --max-rms 0.15
     python postprocessing/validation.py cases/hydrostaticColumn --hydrostatic --max-error 0.05
+    python postprocessing/validation.py cases/damBreakLobovsky --lobovsky
 """
 from __future__ import annotations
 
@@ -52,7 +63,8 @@ import numpy as np
 from sphpost import foam
 from sphpost.case import Case, read_particles_vtu
 from sphpost.probes import find_probe_file, read_probes
-from sphpost.validation import (bulk_front, compare, hydrostatic_table, read_reference,
+from sphpost.validation import (bulk_front, compare, hydrostatic_table, lobovsky_table,
+                                read_lobovsky, read_reference,
                                 residual_height, time_scale)
 
 REFERENCE = Path("validation") / "martin_moyce_1952_table2_front.csv"
@@ -106,9 +118,18 @@ def main(argv=None) -> int:
                     help="free-surface height [m] (default the top of the first fluid block)")
     hy.add_argument("--max-error", type=float, default=None,
                     help="exit 1 if any |p - rho g d| exceeds this fraction of rho g H")
+    lo = ap.add_argument_group("Lobovsky et al. 2014 wall pressures (--lobovsky)")
+    lo.add_argument("--lobovsky", action="store_true",
+                    help="compare the probes with Lobovsky et al. (2014), H = 300 mm")
+    lo.add_argument("--max-impact-error", type=float, default=None,
+                    help="exit 1 if any sensor's impact time is off by more than this fraction")
+    lo.add_argument("--require-peak-in-band", action="store_true",
+                    help="exit 1 if sensor 1's first peak lies outside the 2.5-97.5 %% band")
     args = ap.parse_args(argv)
     if args.hydrostatic:
         return hydrostatic(args)
+    if args.lobovsky:
+        return lobovsky(args)
 
     try:
         case = Case(args.case)
@@ -316,6 +337,92 @@ def hydrostatic(args) -> int:
         print(f"FAIL: {worst:.4f} exceeds --max-error {args.max_error:g}")
         return 1
     return 0
+
+
+def lobovsky(args) -> int:
+    """``--lobovsky``: wall-pressure sensors against Lobovsky et al. (2014)."""
+    try:
+        case = Case(args.case)
+        g = float(np.linalg.norm(case.gravity))
+        rho = args.rho or read_rho(case) or 1000.0
+        if not case.geometry.fluid:
+            raise ValueError("no fluid block in system/geometryDict")
+        col = case.geometry.fluid[0]
+        H = args.height or float(col.size[1])
+        ref_path = args.reference
+        if ref_path is None:
+            found = sorted((case.path / "validation").glob("lobovsky*.csv"))
+            if not found:
+                raise FileNotFoundError(f"no {case.path}/validation/lobovsky*.csv: give --reference")
+            ref_path = found[0]
+        ref = read_lobovsky(ref_path)
+        path = find_probe_file(case.path, "p")
+        if path is None:
+            raise FileNotFoundError(f"no {case.path}/postProcessing/probes/<t0>/p")
+        pr = read_probes(path)
+        if pr.values.ndim != 2 or pr.values.shape[1] < 4:
+            raise ValueError(f"{path}: expected 4 scalar probes (sensors 1-4), "
+                             f"found shape {pr.values.shape}")
+        t_star = np.asarray(pr.time) * np.sqrt(g / H)
+        p_star = np.asarray(pr.values[:, :4], float) / (rho * g * H)
+        rows = lobovsky_table(t_star, p_star, ref)
+    except Exception as exc:  # noqa: BLE001
+        print(f"validation: error: {exc}", file=sys.stderr)
+        return 1
+    out = args.out or case.path / "postProcessing" / "validation"
+    out.mkdir(parents=True, exist_ok=True)
+    cols = ["sensor", "t_impact_exp", "t_impact_sim", "impact_err", "t_peak_exp", "t_peak_sim",
+            "peak_exp", "peak_sim", "band_lo", "band_hi", "in_band"]
+    with open(out / "lobovsky.csv", "w") as fh:
+        fh.write(f"# sphwater vs Lobovsky et al. 2014 (H = {H:g} m) from {path}; reference "
+                 f"{ref_path}; t* = t sqrt(g/H), p* = p/(rho g H)\n" + ",".join(cols) + "\n")
+        for r in rows:
+            fh.write(",".join(f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c])
+                              for c in cols) + "\n")
+    plot_lobovsky(out / "lobovsky.png", t_star, p_star, ref, rows)
+    print(f"Lobovsky et al. 2014, H = {H:g} m: {path} ({len(t_star)} rows), reference {ref_path}")
+    print(f"{'sensor':>6} {'t*_imp exp':>10} {'t*_imp sim':>10} {'error':>8} "
+          f"{'peak exp':>9} {'peak sim':>9} {'band 2.5-97.5 %':>16}")
+    for r in rows:
+        print(f"{r['sensor']:>6} {r['t_impact_exp']:>10.3f} {r['t_impact_sim']:>10.3f} "
+              f"{100 * r['impact_err']:>7.2f}% {r['peak_exp']:>9.3f} {r['peak_sim']:>9.3f} "
+              f"{r['band_lo']:>7.3f}..{r['band_hi']:<7.3f} {'in' if r['in_band'] else 'out'}")
+    print(f"wrote {out / 'lobovsky.csv'} and {out / 'lobovsky.png'}")
+    status = 0
+    if args.max_impact_error is not None:
+        worst = max(abs(r["impact_err"]) for r in rows)
+        if not worst <= args.max_impact_error:
+            print(f"FAIL: impact time error {worst:.4f} exceeds {args.max_impact_error:g}")
+            status = 1
+    if args.require_peak_in_band and not rows[0]["in_band"]:
+        print("FAIL: sensor 1's first peak is outside the 2.5-97.5 % band")
+        status = 1
+    return status
+
+
+def plot_lobovsky(path: Path, t_star, p_star, ref, rows) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 1, figsize=(7, 9), dpi=100, sharex=True)
+    for k, ax in enumerate(axes, start=1):
+        r = ref[k]
+        ax.fill_between(ref["t_star"], r["p025"], r["p975"], color="0.8",
+                        label="experiment 2.5-97.5 %")
+        ax.plot(ref["t_star"], r["p50"], color="k", lw=1, label="experiment median")
+        ax.plot(t_star, p_star[:, k - 1], color="tab:blue", lw=0.8, label="sphwater")
+        row = rows[k - 1]
+        ax.set_ylabel(f"sensor {k}\n" + r"$p/(\rho g H)$")
+        ax.set_title(f"impact t* {row['t_impact_sim']:.2f} vs {row['t_impact_exp']:.2f}, "
+                     f"peak {row['peak_sim']:.2f} vs {row['peak_exp']:.2f}", fontsize=8)
+        ax.set_xlim(0, 7)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel(r"$t^* = t\sqrt{g/H}$")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 def plot_hydrostatic(path: Path, pr, rows, rho, g, H, window) -> None:

@@ -175,3 +175,45 @@ fn surface_without_time_folders_is_a_clear_error() {
         "{err}"
     );
 }
+
+#[test]
+fn out_of_range_method_parameters_and_unknown_load_patches_are_errors() {
+    // a negative density-diffusion coefficient: file:line:col and the accepted range
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(
+        &dir.join("system/sphDict"),
+        "densityDiffusion",
+        "{ type fourtakas2019; delta -0.1; }",
+    );
+    let (code, err) = run("sph-solve", &dir);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("system/sphDict:") && err.contains("delta") && err.contains("[0, 1]"),
+        "{err}"
+    );
+    assert!(time_folders(&dir).is_empty(), "nothing written");
+    // a forces function object naming a solid that geometryDict does not have
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(
+        &dir.join("system/controlDict"),
+        "functions",
+        "{ loads { type forces; patches (hull); } }",
+    );
+    let (code, err) = run("sph-solve", &dir);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("system/controlDict:") && err.contains("hull") && err.contains("walls, step"),
+        "{err}"
+    );
+    // forces need boundary particles
+    set_entry(
+        &dir.join("system/controlDict"),
+        "functions",
+        "{ loads { type forces; patches (step); } }",
+    );
+    set_entry(&dir.join("system/sphDict"), "boundary", "{ type penalty; }");
+    let (code, err) = run("sph-solve", &dir);
+    assert_eq!(code, 1);
+    assert!(err.contains("akinci2012"), "{err}");
+    assert!(time_folders(&dir).is_empty(), "nothing written");
+}

@@ -136,6 +136,35 @@ fn hydrostatic_column_pressure_is_rho_g_depth() {
         (top - 0.2).abs() < 0.01,
         "column height changed by more than one spacing"
     );
+
+    // loads (forces function objects): Archimedes on the submerged block, and the walls
+    // carrying the water's weight plus the block's reaction; the total on block + walls is
+    // the weight alone (time means over the run)
+    let mean_fy = |name: &str| {
+        let text =
+            std::fs::read_to_string(dir.join("postProcessing").join(name).join("0/force.dat"))
+                .unwrap();
+        let v: Vec<f64> = text
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| l.split_whitespace().nth(2).unwrap().parse().unwrap())
+            .collect();
+        assert!(v.len() > 1000, "{name}: {} rows", v.len());
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let buoyancy = rho0 * g * 0.04f64.powi(3);
+    let fy_block = mean_fy("blockLoad");
+    let weight = x.len() as f64 * rho0 * 0.01f64.powi(3) * g;
+    let fy_all = mean_fy("loads");
+    println!(
+        "block: F_y = {fy_block:.4} N, ρ|g|V = {buoyancy:.4} N ({:+.2} %, tolerance 3 %); \
+         block + walls: F_y = {fy_all:.3} N, −weight = {:.3} N ({:+.2} %, tolerance 1 %)",
+        100.0 * (fy_block / buoyancy - 1.0),
+        -weight,
+        100.0 * (fy_all / -weight - 1.0)
+    );
+    assert!((fy_block / buoyancy - 1.0).abs() < 0.03);
+    assert!((fy_all / -weight - 1.0).abs() < 0.01);
 }
 
 /// Front = largest x with at least `k` particles within one spacing behind it, plus dx/2.

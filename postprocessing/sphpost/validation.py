@@ -122,3 +122,63 @@ def hydrostatic_table(time: np.ndarray, values: np.ndarray, locations: np.ndarra
             rel_err=(p_mean - p_hydro) / p_hydro if p_hydro > 0 else float("nan"),
             err_bottom=(p_mean - p_hydro) / p_bottom, n=int(np.isfinite(col).sum())))
     return rows
+
+
+def read_lobovsky(path) -> dict:
+    """The Lobovsky et al. (2014) percentile table: ``t_star`` and, per sensor
+    ``k`` = 1..4, arrays ``p025``, ``p50``, ``p975`` of ``p/(rho g H)``."""
+    lines = [ln for ln in open(path).read().splitlines() if ln.strip() and not ln.startswith("#")]
+    names = [n.strip() for n in lines[0].split(",")]
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]], float)
+    col = {n: data[:, i] for i, n in enumerate(names)}
+    missing = [n for n in ["t_star"] + [f"S{k}_{q}" for k in range(1, 5)
+                                        for q in ("p025", "p50", "p975")] if n not in col]
+    if missing:
+        raise ValueError(f"{path}: missing columns {missing}")
+    out = {"t_star": col["t_star"]}
+    for k in range(1, 5):
+        out[k] = {q: col[f"S{k}_{q}"] for q in ("p025", "p50", "p975")}
+    return out
+
+
+def impact_time(t: np.ndarray, p: np.ndarray, t_max: float = 4.0, level: float = 0.1) -> tuple:
+    """First impact of a wall-pressure history: ``(t_impact, t_peak, peak)``, where ``peak``
+    is the largest value for ``t <= t_max`` (before the reflected wave returns) and
+    ``t_impact`` the first time the signal reaches ``level`` (p/(rho g H) = 0.1: ten times the
+    sensors' noise, below every sensor's first peak; linearly interpolated). NaN samples (a
+    dry probe) are ignored."""
+    t = np.asarray(t, float)
+    p = np.asarray(p, float)
+    ok = np.isfinite(p) & (t <= t_max)
+    t, p = t[ok], p[ok]
+    if len(t) < 2 or not (p.max() > 0):
+        return float("nan"), float("nan"), float("nan")
+    i_peak = int(np.argmax(p))
+    peak = float(p[i_peak])
+    if peak < level:
+        return float("nan"), float(t[i_peak]), peak
+    i = int(np.argmax(p >= level))
+    if i == 0:
+        return float(t[0]), float(t[i_peak]), peak
+    t_hit = t[i - 1] + (level - p[i - 1]) * (t[i] - t[i - 1]) / (p[i] - p[i - 1])
+    return float(t_hit), float(t[i_peak]), peak
+
+
+def lobovsky_table(t_star: np.ndarray, p_star: np.ndarray, ref: dict) -> list[dict]:
+    """Per sensor: impact time and first peak of the simulation (``p_star`` (T, 4) of
+    ``p/(rho g H)`` at ``t_star``) against the experiment's median, with the
+    2.5-97.5 % band of the peak (the band's largest values within ±0.5 of the median's
+    peak time)."""
+    rows = []
+    for k in range(1, 5):
+        r = ref[k]
+        ti_e, tp_e, pk_e = impact_time(ref["t_star"], r["p50"])
+        ti_s, tp_s, pk_s = impact_time(t_star, p_star[:, k - 1])
+        near = np.abs(ref["t_star"] - tp_e) <= 0.5
+        lo = float(np.nanmax(r["p025"][near]))
+        hi = float(np.nanmax(r["p975"][near]))
+        rows.append(dict(sensor=k, t_impact_exp=ti_e, t_impact_sim=ti_s,
+                         impact_err=(ti_s - ti_e) / ti_e, t_peak_exp=tp_e, t_peak_sim=tp_s,
+                         peak_exp=pk_e, peak_sim=pk_s, band_lo=lo, band_hi=hi,
+                         in_band=bool(lo <= pk_s <= hi)))
+    return rows

@@ -161,3 +161,64 @@ def test_hydrostatic_without_probes(make_synthetic, tmp_path, capsys):
     shutil.rmtree(case / "postProcessing")
     assert validation.main([str(case), "--hydrostatic"]) == 1
     assert "probes" in capsys.readouterr().err
+
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[2]
+LOBOVSKY = REPO / "cases" / "damBreakLobovsky" / "validation" / "lobovsky_2014_H300_wall_pressure_percentiles.csv"
+
+
+def write_lobovsky_case(root, t_shift=0.0, scale=1.0, H=0.3, g=9.81, rho=1000.0):
+    """A minimal Lobovsky case whose four probes replay the experiment's median, delayed by
+    ``t_shift`` (in t*) and scaled by ``scale``."""
+    (root / "system").mkdir(parents=True)
+    (root / "constant").mkdir()
+    (root / "validation").mkdir()
+    (root / "validation" / LOBOVSKY.name).write_text(LOBOVSKY.read_text())
+    hdr = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n}\n"
+    (root / "system" / "geometryDict").write_text(
+        hdr + "domain\n{\n    min (0 0 0);\n    max (1.61 0.6 0.15);\n}\n"
+        f"fluid\n{{\n    column\n    {{\n        type box;\n        min (0 0 0);\n"
+        f"        max (0.6 {H} 0.15);\n    }}\n}}\n")
+    (root / "constant" / "g").write_text(hdr + f"dimensions [0 1 -2 0 0 0 0];\nvalue (0 -{g} 0);\n")
+    (root / "constant" / "physicalProperties").write_text(
+        hdr + f"rho [1 -3 0 0 0 0 0] {rho};\nnu [0 2 -1 0 0 0 0] 1e-06;\n")
+    ref = validation.read_lobovsky(LOBOVSKY)
+    ts = ref["t_star"]
+    t = ts / np.sqrt(g / H)
+    d = root / "postProcessing" / "probes" / "0"
+    d.mkdir(parents=True)
+    ys = (0.003, 0.015, 0.03, 0.08)
+    lines = [f"# Probe {i} (1.61 {y} 0.075)" for i, y in enumerate(ys)]
+    lines += ["#       Probe" + "".join(f"{i:>14d}" for i in range(4)), "#        Time"]
+    cols = [np.interp(ts - t_shift, ts, ref[k]["p50"]) * scale * rho * g * H for k in range(1, 5)]
+    for i, tk in enumerate(t):
+        lines.append(f"{tk:<12.8g}" + "".join(f"{c[i]:>14.8g}" for c in cols))
+    (d / "p").write_text("\n".join(lines) + "\n")
+    return root
+
+
+def test_lobovsky_replayed_median_matches_itself(tmp_path, capsys):
+    case = write_lobovsky_case(tmp_path / "lob")
+    rc = validation.main([str(case), "--lobovsky", "--max-impact-error", "0.01",
+                          "--require-peak-in-band"])
+    out = capsys.readouterr().out
+    print(out)
+    assert rc == 0
+    rows = [ln.split(",") for ln in (case / "postProcessing" / "validation" / "lobovsky.csv")
+            .read_text().splitlines() if not ln.startswith(("#", "sensor"))]
+    assert len(rows) == 4
+    # sensor 1's median peaks at 2.63 at t* = 2.46 (the data's README)
+    assert abs(float(rows[0][6]) - 2.63) < 0.05 and abs(float(rows[0][4]) - 2.46) < 0.05
+    for r in rows:
+        assert abs(float(r[3])) < 1e-3, r
+    assert (case / "postProcessing" / "validation" / "lobovsky.png").stat().st_size > 20_000
+
+
+def test_lobovsky_late_impact_and_low_peak_fail(tmp_path, capsys):
+    late = write_lobovsky_case(tmp_path / "late", t_shift=0.3)
+    assert validation.main([str(late), "--lobovsky", "--max-impact-error", "0.05"]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out
+    weak = write_lobovsky_case(tmp_path / "weak", scale=0.3)
+    assert validation.main([str(weak), "--lobovsky", "--require-peak-in-band"]) == 1
+    assert validation.main([str(weak), "--lobovsky"]) == 0

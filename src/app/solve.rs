@@ -10,7 +10,7 @@ use crate::io::foam_fields as ff;
 use crate::io::series::Series;
 use crate::io::vtk::{flatten, write_particles_vtu, PointArray};
 use crate::io::IoError;
-use crate::math::Vec3;
+use crate::math::{Real, Vec3};
 use crate::particles::ParticleSet;
 use crate::solver::time_step::land_on;
 use crate::solver::{new_stepper, Stepper};
@@ -251,10 +251,22 @@ impl Writer<'_> {
     }
 }
 
-/// The `probes` function objects: one file per field, a row per step.
+/// The `probes` function objects (one file per field, a row per step) and the `forces` ones
+/// (`force.dat`, `moment.dat`).
 struct ProbeFiles {
     probes: Vec<(Vec<Vec3>, u64, Vec<(String, std::io::BufWriter<fs::File>)>)>,
+    forces: Vec<ForceFiles>,
     precision: usize,
+}
+
+/// One `forces` function object's files: the summed solids (index into `Stepper::loads`),
+/// the centre of rotation and the two writers.
+struct ForceFiles {
+    solids: Vec<usize>,
+    cofr: Vec3,
+    every: u64,
+    force: std::io::BufWriter<fs::File>,
+    moment: std::io::BufWriter<fs::File>,
 }
 
 impl ProbeFiles {
@@ -285,8 +297,52 @@ impl ProbeFiles {
             }
             probes.push((pr.locations.clone(), pr.every, files));
         }
+        let mut forces = Vec::new();
+        for fo in &case.control.forces {
+            let dir = case
+                .dir
+                .join("postProcessing")
+                .join(&fo.name)
+                .join(start_name);
+            fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+            let solids = fo
+                .patches
+                .iter()
+                .map(|p| {
+                    case.geometry
+                        .obstacles
+                        .iter()
+                        .position(|(n, _)| n == p)
+                        .map_or(0, |k| k + 1)
+                })
+                .collect();
+            let open = |file: &str, what: &str| -> Result<std::io::BufWriter<fs::File>> {
+                let path = dir.join(file);
+                let f = fs::File::create(&path).map_err(|e| IoError::os(&path, e))?;
+                let mut w = std::io::BufWriter::new(f);
+                let c = fo.cofr;
+                writeln!(
+                    w,
+                    "# {what}\n# patches   : ({})\n# CofR      : ({} {} {})\n#\n# {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14}",
+                    fo.patches.join(" "),
+                    c.x, c.y, c.z,
+                    "Time", "total_x", "total_y", "total_z", "pressure_x", "pressure_y",
+                    "pressure_z", "viscous_x", "viscous_y", "viscous_z"
+                )
+                .map_err(|e| IoError::os(&path, e))?;
+                Ok(w)
+            };
+            forces.push(ForceFiles {
+                solids,
+                cofr: fo.cofr,
+                every: fo.every,
+                force: open("force.dat", "Force [N]")?,
+                moment: open("moment.dat", "Moment [N m]")?,
+            });
+        }
         Ok(Self {
             probes,
+            forces,
             precision: case.control.write_precision,
         })
     }
@@ -299,7 +355,12 @@ impl ProbeFiles {
             }
             let vals: Vec<_> = locs
                 .iter()
-                .map(|x| stepper.sample(x).unwrap_or((0.0, Vec3::zeros(), 0.0)))
+                // a dry point (in air) reads nan, distinct from a wet point at p = 0
+                .map(|x| {
+                    stepper
+                        .sample(x)
+                        .unwrap_or((Real::NAN, Vec3::repeat(Real::NAN), Real::NAN))
+                })
                 .collect();
             for (field, w) in files.iter_mut() {
                 write!(w, "{:>16}", format_g(t, 12))?;
@@ -319,6 +380,47 @@ impl ProbeFiles {
                 writeln!(w)?;
             }
         }
+        let loads = stepper.loads();
+        for f in &mut self.forces {
+            if step % f.every != 0 || loads.is_empty() {
+                continue;
+            }
+            // the moment about CofR from the moments about the origin: M_c = M_0 − c × F
+            let c = [f.cofr.x as f64, f.cofr.y as f64, f.cofr.z as f64];
+            let cross = |a: [f64; 3], b: [f64; 3]| {
+                [
+                    a[1] * b[2] - a[2] * b[1],
+                    a[2] * b[0] - a[0] * b[2],
+                    a[0] * b[1] - a[1] * b[0],
+                ]
+            };
+            let (mut fp, mut fv, mut mp, mut mv) =
+                ([0.0f64; 3], [0.0f64; 3], [0.0f64; 3], [0.0f64; 3]);
+            for &s in &f.solids {
+                let l = &loads[s];
+                for q in 0..3 {
+                    fp[q] += l.pressure[q];
+                    fv[q] += l.viscous[q];
+                    mp[q] += l.pressure_moment[q];
+                    mv[q] += l.viscous_moment[q];
+                }
+            }
+            let (cp, cv) = (cross(c, fp), cross(c, fv));
+            for q in 0..3 {
+                mp[q] -= cp[q];
+                mv[q] -= cv[q];
+            }
+            for (w, p, v) in [(&mut f.force, fp, fv), (&mut f.moment, mp, mv)] {
+                write!(w, "{:>16}", format_g(t, 12))?;
+                for q in 0..3 {
+                    write!(w, " {:>14}", format_g(p[q] + v[q], prec))?;
+                }
+                for x in p.iter().chain(v.iter()) {
+                    write!(w, " {:>14}", format_g(*x, prec))?;
+                }
+                writeln!(w)?;
+            }
+        }
         Ok(())
     }
 
@@ -327,6 +429,10 @@ impl ProbeFiles {
             for (_, w) in files {
                 w.flush()?;
             }
+        }
+        for f in &mut self.forces {
+            f.force.flush()?;
+            f.moment.flush()?;
         }
         Ok(())
     }
@@ -404,6 +510,26 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         ),
     };
     let mut probes = ProbeFiles::open(case, &start_name)?;
+    for pr in &case.control.probes {
+        for x in &pr.locations {
+            let g = &case.geometry;
+            let where_ = if !g.domain.contains(x) {
+                Some("outside the domain".to_string())
+            } else {
+                g.obstacles
+                    .iter()
+                    .find(|(_, o)| (0..3).all(|k| x[k] > o.min[k] && x[k] < o.max[k]))
+                    .map(|(n, _)| format!("inside obstacle '{n}'"))
+            };
+            if let Some(w) = where_ {
+                // a warning, not an error: the probe reads nan while dry
+                eprintln!(
+                    "sph-solve: warning: system/controlDict: probe ({} {} {}) of '{}' is {w}; it will read nan",
+                    x.x, x.y, x.z, pr.name
+                );
+            }
+        }
+    }
 
     let mut stepper = new_stepper(setup.clone(), particles);
     if let Some(b) = stepper.boundary() {

@@ -40,6 +40,19 @@ pub struct Probes {
     pub every: u64,
 }
 
+/// A `forces` function object: the fluid's load on named solids.
+#[derive(Debug, Clone)]
+pub struct Forces {
+    /// Name of the function object (the `postProcessing/<name>` folder).
+    pub name: String,
+    /// The solids summed: obstacle names of geometryDict, or `walls` for the domain walls.
+    pub patches: Vec<String>,
+    /// Centre of rotation of the moment [m] (`CofR`, default the origin).
+    pub cofr: Vec3,
+    /// Write every this many steps (`writeControl timeStep; writeInterval N;`, default 1).
+    pub every: u64,
+}
+
 /// The parsed controlDict.
 #[derive(Debug, Clone)]
 pub struct Control {
@@ -72,6 +85,8 @@ pub struct Control {
     pub max_delta_t: f64,
     /// Probe function objects.
     pub probes: Vec<Probes>,
+    /// Forces function objects.
+    pub forces: Vec<Forces>,
 }
 
 /// Keys accepted at the top level of controlDict.
@@ -179,6 +194,7 @@ impl Control {
             ));
         }
         let mut probes = Vec::new();
+        let mut forces = Vec::new();
         if let Some(funcs) = d.subdict_opt("functions") {
             for e in funcs.entries() {
                 let crate::case::foam::Value::Dict(f) = &e.value else {
@@ -235,10 +251,54 @@ impl Control {
                             every: every as u64,
                         });
                     }
+                    "forces" => {
+                        f.check_keys(&[
+                            "type",
+                            "libs",
+                            "patches",
+                            "CofR",
+                            "rho",
+                            "rhoInf",
+                            "writeControl",
+                            "writeInterval",
+                            "enabled",
+                        ])?;
+                        if !f.boolean_or("enabled", true)? {
+                            continue;
+                        }
+                        let patches = f.word_list("patches")?;
+                        if patches.is_empty() {
+                            return Err(f.error_at("patches", "forces needs at least one patch"));
+                        }
+                        match f.word_or("writeControl", "timeStep")? {
+                            "timeStep" => {}
+                            other => {
+                                return Err(f.error_at(
+                                    "writeControl",
+                                    format!("forces are written every N steps: writeControl must be timeStep, found '{other}'"),
+                                ))
+                            }
+                        }
+                        let every = f.integer_or("writeInterval", 1)?;
+                        if every < 1 {
+                            return Err(f.error_at(
+                                "writeInterval",
+                                "forces writeInterval must be a positive number of steps",
+                            ));
+                        }
+                        forces.push(Forces {
+                            name: e.key.clone(),
+                            patches,
+                            cofr: crate::math::vec3(f.vector_or("CofR", [0.0; 3])?),
+                            every: every as u64,
+                        });
+                    }
                     other => {
                         return Err(f.error_at(
                             "type",
-                            format!("unknown function object type '{other}'; valid: probes"),
+                            format!(
+                                "unknown function object type '{other}'; valid: probes, forces"
+                            ),
                         ))
                     }
                 }
@@ -259,6 +319,7 @@ impl Control {
             max_co,
             max_delta_t,
             probes,
+            forces,
         })
     }
 }

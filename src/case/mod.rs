@@ -59,7 +59,7 @@ impl Case {
     /// The solver's set-up: the methods of sphDict with the physical properties, the walls
     /// of geometryDict and the time-step controls of controlDict.
     pub fn solver_setup(&self) -> Setup {
-        Setup::new(
+        let mut setup = Setup::new(
             &self.sph.methods,
             self.sph.spacing,
             self.sph.support,
@@ -71,7 +71,9 @@ impl Case {
             },
             self.control.max_co,
             self.control.max_delta_t,
-        )
+        );
+        setup.loads = !self.control.forces.is_empty();
+        setup
     }
 
     /// The particles of a fresh start: the blocks seeded on the lattice, resting blocks in
@@ -123,7 +125,8 @@ impl Case {
                 });
             }
         }
-        let control = Control::from_dict(&foam::read_file(&dir.join("system/controlDict"))?)?;
+        let control_dict = foam::read_file(&dir.join("system/controlDict"))?;
+        let control = Control::from_dict(&control_dict)?;
         let physical = Physical::from_dicts(
             &foam::read_file(&dir.join("constant/physicalProperties"))?,
             &foam::read_file(&dir.join("constant/g"))?,
@@ -134,6 +137,34 @@ impl Case {
             &physical,
             &geometry,
         )?;
+        // forces function objects name solids of geometryDict and need boundary particles
+        for fo in &control.forces {
+            let at = control_dict.subdict("functions")?.subdict(&fo.name)?;
+            let mut valid: Vec<&str> = vec!["walls"];
+            valid.extend(geometry.obstacles.iter().map(|(n, _)| n.as_str()));
+            if let Some(bad) = fo.patches.iter().find(|p| !valid.contains(&p.as_str())) {
+                return Err(at
+                    .error_at(
+                        "patches",
+                        format!(
+                            "unknown patch '{bad}'; valid: {} (walls = the domain walls, the others obstacles of system/geometryDict)",
+                            valid.join(", ")
+                        ),
+                    )
+                    .into());
+            }
+            if !matches!(
+                sph.methods.boundary,
+                crate::solver::boundary::Boundary::Particles { .. }
+            ) {
+                return Err(at
+                    .error_at(
+                        "type",
+                        "forces are summed on boundary particles: they need boundary akinci2012 in system/sphDict",
+                    )
+                    .into());
+            }
+        }
         Ok(Self {
             dir: dir.to_path_buf(),
             control,

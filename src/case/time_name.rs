@@ -12,6 +12,16 @@ pub fn format_g(t: f64, precision: usize) -> String {
     if t == 0.0 {
         return "0".to_string();
     }
+    if !t.is_finite() {
+        // as C's printf: nan, inf, -inf
+        return if t.is_nan() {
+            "nan".into()
+        } else if t > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        };
+    }
     // Round to p significant digits first; the exponent of the rounded value decides the style.
     let sci = format!("{:.*e}", p - 1, t);
     let (mant, exp) = sci.split_once('e').expect("exponent");
@@ -48,6 +58,9 @@ mod tests {
             (0.0001, 6, "0.0001"),
             (1.5, 6, "1.5"),
             (1.0, 6, "1"),
+            (f64::NAN, 6, "nan"),
+            (f64::INFINITY, 6, "inf"),
+            (f64::NEG_INFINITY, 6, "-inf"),
             (123456.0, 6, "123456"),
             (1234567.0, 6, "1.23457e+06"),
             (0.020000000000000004, 6, "0.02"),

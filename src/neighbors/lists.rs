@@ -50,7 +50,8 @@ impl NeighborLists {
     /// Prepares `n.div_ceil(chunk)` chunks (reusing the buffers).
     pub fn prepare(&mut self, n: usize, chunk: usize) {
         self.chunk = chunk;
-        self.chunks.resize_with(n.div_ceil(chunk), ChunkLists::default);
+        self.chunks
+            .resize_with(n.div_ceil(chunk), ChunkLists::default);
     }
     /// The neighbours of particle `i`.
     #[inline(always)]
@@ -58,7 +59,12 @@ impl NeighborLists {
         self.chunks[i / self.chunk].of(i % self.chunk)
     }
     /// Builds the lists: `visit(i, push)` calls `push(j)` for each neighbour `j` of query `i`.
-    pub fn build(&mut self, n: usize, chunk: usize, visit: impl Fn(usize, &mut dyn FnMut(usize)) + Sync) {
+    pub fn build(
+        &mut self,
+        n: usize,
+        chunk: usize,
+        visit: impl Fn(usize, &mut dyn FnMut(usize)) + Sync,
+    ) {
         self.prepare(n, chunk);
         self.chunks.par_iter_mut().enumerate().for_each(|(c, cl)| {
             cl.clear();
@@ -112,7 +118,11 @@ mod tests {
                 b.sort();
                 assert_eq!(a, b, "particle {i}, chunk {chunk}");
             }
-            println!("chunk {chunk}: {} entries, {} per particle", l.entries(), l.entries() / x.len());
+            println!(
+                "chunk {chunk}: {} entries, {} per particle",
+                l.entries(),
+                l.entries() / x.len()
+            );
         }
     }
 }

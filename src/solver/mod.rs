@@ -85,6 +85,23 @@ pub struct Methods {
 /// Particles per parallel work item.
 const CHUNK: usize = 256;
 
+/// Numbers per solid in the per-chunk load sums.
+const LOAD_COMPONENTS: usize = 12;
+
+/// The fluid's load on one solid (the domain walls or an obstacle) [N] and its moment about
+/// the origin [N m], from the boundary particles' pressure and wall-friction terms.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolidLoad {
+    /// Pressure force [N].
+    pub pressure: [f64; 3],
+    /// Viscous (wall friction) force [N].
+    pub viscous: [f64; 3],
+    /// Moment of the pressure force about the origin [N m].
+    pub pressure_moment: [f64; 3],
+    /// Moment of the viscous force about the origin [N m].
+    pub viscous_moment: [f64; 3],
+}
+
 /// Grid cell size as a fraction of the support radius. Half-size cells make a query visit
 /// 25 rows of ≈5 cells (≈125 candidates at h = 2Δx) instead of 9 rows of 3 cells (≈216): the
 /// distance checks, not the kernel evaluations, dominate the neighbour loops.
@@ -127,6 +144,8 @@ pub struct Setup {
     pub walls: Walls,
     /// Time-step limits.
     pub limits: StepLimits,
+    /// Sum the loads on the solids every step (a `forces` function object asks for them).
+    pub loads: bool,
 }
 
 impl Setup {
@@ -183,6 +202,7 @@ impl Setup {
                 wall_stiffness,
                 max_dt,
             },
+            loads: false,
         }
     }
 }
@@ -247,6 +267,9 @@ pub trait Stepper: Send {
     fn memory_bytes(&self) -> usize;
     /// The boundary particles, when the boundary method has them.
     fn boundary(&self) -> Option<&BoundaryParticles>;
+    /// The loads on the solids from the last [`Stepper::compute`] (empty unless
+    /// [`Setup::loads`] and boundary particles): index 0 the domain walls, `k + 1` obstacle `k`.
+    fn loads(&self) -> &[SolidLoad];
 }
 
 /// Builds the stepper for the case's kernel (dispatched once here).
@@ -274,6 +297,10 @@ pub struct Sph<K: KernelSet> {
     drho: Vec<Real>,
     /// The step [s] whose density update is still due (continuity density).
     pending_dt: Real,
+    /// Per-chunk load sums of the force pass.
+    load_parts: Vec<f64>,
+    /// Loads on the solids from the last `compute` (index: 0 domain walls, k + 1 obstacle k).
+    loads: Vec<SolidLoad>,
     /// `p/ρ²` of every particle, from the density pass.
     p_over_rho2: Vec<Real>,
 }
@@ -320,6 +347,8 @@ impl<K: KernelSet> Sph<K> {
             wall_weight,
             drho: Vec::new(),
             pending_dt: 0.0,
+            load_parts: Vec::new(),
+            loads: Vec::new(),
             p_over_rho2: Vec::new(),
         }
     }
@@ -348,7 +377,12 @@ impl<K: KernelSet> Sph<K> {
             .par_chunks_mut(CHUNK)
             .zip(self.ps.p.par_chunks_mut(CHUNK))
             .zip(self.p_over_rho2.par_chunks_mut(CHUNK))
-            .zip(self.nl.chunks.par_iter_mut().zip(self.bl.chunks.par_iter_mut()))
+            .zip(
+                self.nl
+                    .chunks
+                    .par_iter_mut()
+                    .zip(self.bl.chunks.par_iter_mut()),
+            )
             .enumerate()
             .for_each(|(c, (((rho, p), pr2), (nl, bl)))| {
                 nl.clear();
@@ -404,7 +438,12 @@ impl<K: KernelSet> Sph<K> {
         self.bl.prepare(n, CHUNK);
         self.drho
             .par_chunks_mut(CHUNK)
-            .zip(self.nl.chunks.par_iter_mut().zip(self.bl.chunks.par_iter_mut()))
+            .zip(
+                self.nl
+                    .chunks
+                    .par_iter_mut()
+                    .zip(self.bl.chunks.par_iter_mut()),
+            )
             .enumerate()
             .for_each(|(c, (out, (nl, bl)))| {
                 nl.clear();
@@ -455,6 +494,7 @@ impl<K: KernelSet> Sph<K> {
                 }
             });
         let drho = &self.drho;
+        let (clamp_density, rho0) = (eos.clamp, eos.rho0);
         self.p_over_rho2.resize(x.len(), 0.0);
         self.ps
             .rho
@@ -465,11 +505,44 @@ impl<K: KernelSet> Sph<K> {
             .for_each(|(c, ((rho, p), pr2))| {
                 for l in 0..rho.len() {
                     rho[l] += dt * drho[c * CHUNK + l];
+                    if clamp_density {
+                        // with p = max(EOS(ρ), 0) a density below ρ0 carries no pressure, only
+                        // a debt: an expanded splash particle would have to be compressed back
+                        // to ρ0 before a wall could push it, and ran into the wall (measured on
+                        // the Lobovsky dam break, ρ fell to 0.45 ρ0 in the run-up jet)
+                        rho[l] = rho[l].max(rho0);
+                    }
                     p[l] = eos::pressure(eos, rho[l]);
                     pr2[l] = p[l] / (rho[l] * rho[l]);
                 }
             });
         self.pending_dt = 0.0;
+    }
+
+    /// Sums the per-chunk loads in chunk order (the same for any thread count).
+    fn reduce_loads(&mut self) {
+        let n = if self.setup.loads {
+            self.bnd.as_ref().map_or(0, |b| b.solids())
+        } else {
+            0
+        };
+        self.loads.clear();
+        self.loads.resize(n, SolidLoad::default());
+        if n == 0 {
+            return;
+        }
+        let stride = n * LOAD_COMPONENTS;
+        for part in self.load_parts.chunks(stride) {
+            for (s, load) in self.loads.iter_mut().enumerate() {
+                let v = &part[s * LOAD_COMPONENTS..(s + 1) * LOAD_COMPONENTS];
+                for q in 0..3 {
+                    load.pressure[q] += v[q];
+                    load.viscous[q] += v[3 + q];
+                    load.pressure_moment[q] += v[6 + q];
+                    load.viscous_moment[q] += v[9 + q];
+                }
+            }
+        }
     }
 
     fn forces(&mut self) {
@@ -516,10 +589,22 @@ impl<K: KernelSet> Sph<K> {
         let muller_pressure = st.pressure_force == PressureForce::Muller2003;
         let bnd = self.bnd.as_ref();
         let wall_nu = st.wall_nu;
+        // loads on the solids: per chunk and solid, [pressure force, viscous force, pressure
+        // moment, viscous moment] about the origin, f64; summed over chunks in order below
+        let n_solids = if st.loads {
+            bnd.map_or(0, |b| b.solids())
+        } else {
+            0
+        };
+        let stride = (n_solids * LOAD_COMPONENTS).max(1);
+        self.load_parts.clear();
+        self.load_parts
+            .resize(self.acc.len().div_ceil(CHUNK) * stride, 0.0);
         self.acc
             .par_chunks_mut(CHUNK)
+            .zip(self.load_parts.par_chunks_mut(stride))
             .enumerate()
-            .for_each(|(c, out)| {
+            .for_each(|(c, (out, loads))| {
                 for l in 0..out.len() {
                     let i = c * CHUNK + l;
                     let (xi, vi, rhoi, pi) = (x[i], v[i], rho[i], p[i]);
@@ -591,10 +676,27 @@ impl<K: KernelSet> Sph<K> {
                             let inv_r = 1.0 / r2.sqrt();
                             let r = r2 * inv_r;
                             let gw = xib * k.grad_scale(r, inv_r);
-                            a_b += gw * (b.psi[j] * (pi_rho2 + b.p_over_rho2[j]));
+                            let fp = gw * (b.psi[j] * (pi_rho2 + b.p_over_rho2[j]));
+                            a_b += fp;
+                            let mut fv = Vec3::zeros();
                             if wall_nu > 0.0 {
-                                a_w +=
-                                    boundary::no_slip_morris1997::pair(b.psi[j], &vi, k.lap_w(r));
+                                fv = boundary::no_slip_morris1997::pair(b.psi[j], &vi, k.lap_w(r));
+                                a_w += fv;
+                            }
+                            if n_solids > 0 {
+                                // the reaction on the solid: +m × the fluid's pressure term,
+                                // −m ν/ρ_i × its viscous term, applied at the sample
+                                let o = b.owner[j] as usize * LOAD_COMPONENTS;
+                                let fp = fp * m;
+                                let fv = fv * (-m * wall_nu / rhoi);
+                                let xb = b.x[j];
+                                let (mp, mv) = (xb.cross(&fp), xb.cross(&fv));
+                                for q in 0..3 {
+                                    loads[o + q] += fp[q] as f64;
+                                    loads[o + 3 + q] += fv[q] as f64;
+                                    loads[o + 6 + q] += mp[q] as f64;
+                                    loads[o + 9 + q] += mv[q] as f64;
+                                }
                             }
                         }
                         a -= a_b;
@@ -635,6 +737,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
             );
         }
         self.forces();
+        self.reduce_loads();
     }
 
     fn accelerations(&self) -> &[Vec3] {
@@ -726,8 +829,17 @@ impl<K: KernelSet> Stepper for Sph<K> {
                 u += self.ps.v[j] * w;
                 rho += w * self.ps.rho[j];
             });
-        // Shepard normalisation; a point with less than a quarter of a full neighbourhood is dry
-        if wsum < 0.25 {
+        // Shepard normalisation; a point is dry when fluid fills less than a quarter of the
+        // open part of its support (the rest being wall: a probe in a floor-wall corner has
+        // a quarter of a neighbourhood even when submerged)
+        let mut solid = 0.0;
+        if let Some(b) = &self.bnd {
+            let rho0 = self.setup.rho0;
+            b.for_each_neighbor(x, self.setup.h, |j, _, r2| {
+                solid += b.psi[j] / rho0 * self.k.w(r2)
+            });
+        }
+        if wsum < 0.25 * (1.0 - solid).max(0.0) || wsum <= 0.0 {
             return None;
         }
         let mut p = p / wsum;
@@ -743,6 +855,10 @@ impl<K: KernelSet> Stepper for Sph<K> {
 
     fn boundary(&self) -> Option<&BoundaryParticles> {
         self.bnd.as_ref()
+    }
+
+    fn loads(&self) -> &[SolidLoad] {
+        &self.loads
     }
 
     fn memory_bytes(&self) -> usize {

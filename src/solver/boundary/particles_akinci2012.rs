@@ -85,6 +85,7 @@ pub struct BoundaryParticles {
     pub p_over_rho2: Vec<Real>,
     /// Samples with a fluid particle within the support this step (only they need `p_b`).
     active: Vec<bool>,
+    n_solids: usize,
     grid: CellGrid,
 }
 
@@ -169,7 +170,9 @@ impl BoundaryParticles {
             }
         }
         let psi = vec![psi; x.len()];
-        Self::new(x, psi, owner, cell)
+        let mut b = Self::new(x, psi, owner, cell);
+        b.n_solids = b.n_solids.max(1 + obstacles.len());
+        b
     }
 
     /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid of `cell`.
@@ -181,6 +184,7 @@ impl BoundaryParticles {
         permute(&perm, &mut psi, &mut Vec::new());
         permute(&perm, &mut owner, &mut Vec::new());
         let n = x.len();
+        let n_solids = owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
         Self {
             x,
             psi,
@@ -188,8 +192,14 @@ impl BoundaryParticles {
             p: vec![0.0; n],
             p_over_rho2: vec![0.0; n],
             active: vec![false; n],
+            n_solids,
             grid,
         }
+    }
+
+    /// Number of solids (the domain walls and every obstacle): one more than the largest owner.
+    pub fn solids(&self) -> usize {
+        self.n_solids
     }
 
     /// Number of samples.
