@@ -165,6 +165,24 @@ fn hydrostatic_column_pressure_is_rho_g_depth() {
     );
     assert!((fy_block / buoyancy - 1.0).abs() < 0.03);
     assert!((fy_all / -weight - 1.0).abs() < 0.01);
+
+    // interfaceHeight: the free surface at y = 0.2 m, beside the block and through it
+    let text = std::fs::read_to_string(dir.join("postProcessing/height/0/height.dat")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 1000);
+    for (k, hl_offset) in [(0usize, 0.0), (1, 0.1)] {
+        let hb = rows.iter().map(|r| r[1 + 2 * k]).sum::<f64>() / rows.len() as f64;
+        let hl = rows.iter().map(|r| r[2 + 2 * k]).sum::<f64>() / rows.len() as f64;
+        println!(
+            "interfaceHeight location {k}: hB = {hb:.4} m, hL = {hl:.4} m (expected 0.2 and {:.1} ± Δx/4)",
+            0.2 - hl_offset
+        );
+        assert!((hb - 0.2).abs() < 0.0025 && (hl - (0.2 - hl_offset)).abs() < 0.0025);
+    }
 }
 
 /// Front = largest x with at least `k` particles within one spacing behind it, plus dx/2.

@@ -256,7 +256,22 @@ impl Writer<'_> {
 struct ProbeFiles {
     probes: Vec<(Vec<Vec3>, u64, Vec<(String, std::io::BufWriter<fs::File>)>)>,
     forces: Vec<ForceFiles>,
+    heights: Vec<HeightFile>,
     precision: usize,
+}
+
+/// One `interfaceHeight` function object: for each location, the fluid fraction is integrated
+/// along the vertical (−g) line through it, from the domain's floor to its top, in steps of
+/// Δx/4 (as OpenFOAM integrates alpha; solids on the line count as filled): `hB` is the height
+/// of the free surface above the floor, `hL` above the location.
+struct HeightFile {
+    locations: Vec<Vec3>,
+    every: u64,
+    up: Vec3,
+    floor: Real,
+    top: Real,
+    ds: Real,
+    w: std::io::BufWriter<fs::File>,
 }
 
 /// One `forces` function object's files: the summed solids (index into `Stepper::loads`),
@@ -340,9 +355,60 @@ impl ProbeFiles {
                 moment: open("moment.dat", "Moment [N m]")?,
             });
         }
+        let mut heights = Vec::new();
+        let g = crate::math::vec3(case.physical.g);
+        let up = if g.norm() > 0.0 {
+            -g / g.norm()
+        } else {
+            Vec3::y()
+        };
+        let d = &case.geometry.domain;
+        let corners: Vec<Real> = (0..8)
+            .map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 { d.min.x } else { d.max.x },
+                    if i & 2 == 0 { d.min.y } else { d.max.y },
+                    if i & 4 == 0 { d.min.z } else { d.max.z },
+                )
+                .dot(&up)
+            })
+            .collect();
+        let floor = corners.iter().copied().fold(Real::MAX, Real::min);
+        let top = corners.iter().copied().fold(Real::MIN, Real::max);
+        for fo in &case.control.heights {
+            let dir = case
+                .dir
+                .join("postProcessing")
+                .join(&fo.name)
+                .join(start_name);
+            fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+            let path = dir.join("height.dat");
+            let f = fs::File::create(&path).map_err(|e| IoError::os(&path, e))?;
+            let mut w = std::io::BufWriter::new(f);
+            let io = |e| IoError::os(&path, e);
+            writeln!(w, "# Interface height [m]: hB above the floor, hL above the location").map_err(io)?;
+            for (k, x) in fo.locations.iter().enumerate() {
+                writeln!(w, "# Location {k} ({} {} {})", x.x, x.y, x.z).map_err(io)?;
+            }
+            write!(w, "# {:>14}", "Time").map_err(io)?;
+            for k in 0..fo.locations.len() {
+                write!(w, " {:>14} {:>14}", format!("hB{k}"), format!("hL{k}")).map_err(io)?;
+            }
+            writeln!(w).map_err(io)?;
+            heights.push(HeightFile {
+                locations: fo.locations.clone(),
+                every: fo.every,
+                up,
+                floor,
+                top,
+                ds: 0.25 * case.sph.spacing as Real,
+                w,
+            });
+        }
         Ok(Self {
             probes,
             forces,
+            heights,
             precision: case.control.write_precision,
         })
     }
@@ -379,6 +445,27 @@ impl ProbeFiles {
                 }
                 writeln!(w)?;
             }
+        }
+        for hf in &mut self.heights {
+            if step % hf.every != 0 {
+                continue;
+            }
+            write!(hf.w, "{:>16}", format_g(t, 12))?;
+            for x0 in &hf.locations {
+                let h0 = x0.dot(&hf.up);
+                let base = x0 - hf.up * (h0 - hf.floor);
+                let n = ((hf.top - hf.floor) / hf.ds).ceil() as usize;
+                let mut hb = 0.0f64;
+                for k in 0..n {
+                    let x = base + hf.up * ((k as Real + 0.5) * hf.ds);
+                    // a solid counts as filled: the line's "interface" is the top of the water
+                    // or of the solid beneath it, whichever is higher
+                    hb += stepper.fraction(&x).unwrap_or(1.0) as f64 * hf.ds as f64;
+                }
+                let hl = hb - (h0 - hf.floor) as f64;
+                write!(hf.w, " {:>14} {:>14}", format_g(hb, prec), format_g(hl, prec))?;
+            }
+            writeln!(hf.w)?;
         }
         let loads = stepper.loads();
         for f in &mut self.forces {
@@ -433,6 +520,9 @@ impl ProbeFiles {
         for f in &mut self.forces {
             f.force.flush()?;
             f.moment.flush()?;
+        }
+        for h in &mut self.heights {
+            h.w.flush()?;
         }
         Ok(())
     }

@@ -53,6 +53,17 @@ pub struct Forces {
     pub every: u64,
 }
 
+/// An `interfaceHeight` function object: the free-surface height above each location.
+#[derive(Debug, Clone)]
+pub struct InterfaceHeight {
+    /// Name of the function object (the `postProcessing/<name>` folder).
+    pub name: String,
+    /// Points [m] whose vertical lines are searched.
+    pub locations: Vec<Vec3>,
+    /// Write every this many steps (`writeControl timeStep; writeInterval N;`, default 1).
+    pub every: u64,
+}
+
 /// The parsed controlDict.
 #[derive(Debug, Clone)]
 pub struct Control {
@@ -87,6 +98,8 @@ pub struct Control {
     pub probes: Vec<Probes>,
     /// Forces function objects.
     pub forces: Vec<Forces>,
+    /// Interface-height function objects.
+    pub heights: Vec<InterfaceHeight>,
 }
 
 /// Keys accepted at the top level of controlDict.
@@ -195,6 +208,7 @@ impl Control {
         }
         let mut probes = Vec::new();
         let mut forces = Vec::new();
+        let mut heights = Vec::new();
         if let Some(funcs) = d.subdict_opt("functions") {
             for e in funcs.entries() {
                 let crate::case::foam::Value::Dict(f) = &e.value else {
@@ -293,11 +307,57 @@ impl Control {
                             every: every as u64,
                         });
                     }
+                    "interfaceHeight" => {
+                        f.check_keys(&[
+                            "type",
+                            "libs",
+                            "alpha",
+                            "locations",
+                            "writeControl",
+                            "writeInterval",
+                            "enabled",
+                        ])?;
+                        if !f.boolean_or("enabled", true)? {
+                            continue;
+                        }
+                        let locations: Vec<Vec3> = f
+                            .vector_list("locations")?
+                            .into_iter()
+                            .map(crate::math::vec3)
+                            .collect();
+                        if locations.is_empty() {
+                            return Err(f.error_at(
+                                "locations",
+                                "interfaceHeight needs at least one location",
+                            ));
+                        }
+                        match f.word_or("writeControl", "timeStep")? {
+                            "timeStep" => {}
+                            other => {
+                                return Err(f.error_at(
+                                    "writeControl",
+                                    format!("interfaceHeight is written every N steps: writeControl must be timeStep, found '{other}'"),
+                                ))
+                            }
+                        }
+                        let every = f.integer_or("writeInterval", 1)?;
+                        if every < 1 {
+                            return Err(f.error_at(
+                                "writeInterval",
+                                "interfaceHeight writeInterval must be a positive number of steps",
+                            ));
+                        }
+                        heights.push(InterfaceHeight {
+                            name: e.key.clone(),
+                            locations,
+                            every: every as u64,
+                        });
+                    }
                     other => {
                         return Err(f.error_at(
                             "type",
                             format!(
-                                "unknown function object type '{other}'; valid: probes, forces"
+                                "unknown function object type '{other}'; valid: probes, forces, interfaceHeight"
                             ),
                         ))
                     }
@@ -320,6 +380,7 @@ impl Control {
             max_delta_t,
             probes,
             forces,
+            heights,
         })
     }
 }

@@ -261,6 +261,10 @@ pub trait Stepper: Send {
     /// Shepard-interpolated `(p, U, rho)` at `x` from the last computed state, the pressure
     /// with the hydrostatic correction of Adami et al. (2012, eq. 27); `None` in air.
     fn sample(&self, x: &Vec3) -> Option<(Real, Vec3, Real)>;
+    /// The fluid fraction at `x`: the Shepard sum Σ_j V_j W(x − x_j) over the open (not wall)
+    /// part of the support, clamped to [0, 1]; 1 inside the fluid, ½ at a flat free surface.
+    /// `None` inside a solid (less than 5 % of the support open).
+    fn fraction(&self, x: &Vec3) -> Option<Real>;
     /// The set-up.
     fn setup(&self) -> &Setup;
     /// Bytes held by particle arrays, accelerations and the grid.
@@ -847,6 +851,24 @@ impl<K: KernelSet> Stepper for Sph<K> {
             p = p.max(0.0);
         }
         Some((p, u / wsum, rho / wsum))
+    }
+
+    fn fraction(&self, x: &Vec3) -> Option<Real> {
+        let (m, h) = (self.setup.mass, self.setup.h);
+        let mut w = 0.0;
+        self.grid.for_each_neighbor(&self.ps.x, x, h, |j, _, r2| {
+            w += m / self.ps.rho[j] * self.k.w(r2)
+        });
+        let mut solid = 0.0;
+        if let Some(b) = &self.bnd {
+            let rho0 = self.setup.rho0;
+            b.for_each_neighbor(x, h, |j, _, r2| solid += b.psi[j] / rho0 * self.k.w(r2));
+        }
+        let open = 1.0 - solid;
+        if open <= 0.05 {
+            return None;
+        }
+        Some((w / open).clamp(0.0, 1.0))
     }
 
     fn setup(&self) -> &Setup {
