@@ -284,16 +284,18 @@ struct ForceFiles {
     moment: std::io::BufWriter<fs::File>,
 }
 
+/// `postProcessing/<name>/<startTime>/`, created.
+fn function_dir(case: &Case, name: &str, start_name: &str) -> Result<std::path::PathBuf> {
+    let dir = case.dir.join("postProcessing").join(name).join(start_name);
+    fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+    Ok(dir)
+}
+
 impl ProbeFiles {
     fn open(case: &Case, start_name: &str) -> Result<Self> {
         let mut probes = Vec::new();
         for pr in &case.control.probes {
-            let dir = case
-                .dir
-                .join("postProcessing")
-                .join(&pr.name)
-                .join(start_name);
-            fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+            let dir = function_dir(case, &pr.name, start_name)?;
             let mut files = Vec::new();
             for f in &pr.fields {
                 let path = dir.join(f);
@@ -314,12 +316,7 @@ impl ProbeFiles {
         }
         let mut forces = Vec::new();
         for fo in &case.control.forces {
-            let dir = case
-                .dir
-                .join("postProcessing")
-                .join(&fo.name)
-                .join(start_name);
-            fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+            let dir = function_dir(case, &fo.name, start_name)?;
             let solids = fo
                 .patches
                 .iter()
@@ -376,17 +373,16 @@ impl ProbeFiles {
         let floor = corners.iter().copied().fold(Real::MAX, Real::min);
         let top = corners.iter().copied().fold(Real::MIN, Real::max);
         for fo in &case.control.heights {
-            let dir = case
-                .dir
-                .join("postProcessing")
-                .join(&fo.name)
-                .join(start_name);
-            fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+            let dir = function_dir(case, &fo.name, start_name)?;
             let path = dir.join("height.dat");
             let f = fs::File::create(&path).map_err(|e| IoError::os(&path, e))?;
             let mut w = std::io::BufWriter::new(f);
             let io = |e| IoError::os(&path, e);
-            writeln!(w, "# Interface height [m]: hB above the floor, hL above the location").map_err(io)?;
+            writeln!(
+                w,
+                "# Interface height [m]: hB above the floor, hL above the location"
+            )
+            .map_err(io)?;
             for (k, x) in fo.locations.iter().enumerate() {
                 writeln!(w, "# Location {k} ({} {} {})", x.x, x.y, x.z).map_err(io)?;
             }
@@ -463,7 +459,12 @@ impl ProbeFiles {
                     hb += stepper.fraction(&x).unwrap_or(1.0) as f64 * hf.ds as f64;
                 }
                 let hl = hb - (h0 - hf.floor) as f64;
-                write!(hf.w, " {:>14} {:>14}", format_g(hb, prec), format_g(hl, prec))?;
+                write!(
+                    hf.w,
+                    " {:>14} {:>14}",
+                    format_g(hb, prec),
+                    format_g(hl, prec)
+                )?;
             }
             writeln!(hf.w)?;
         }

@@ -64,6 +64,28 @@ pub struct InterfaceHeight {
     pub every: u64,
 }
 
+/// `writeControl timeStep; writeInterval N;` of a function object (the only control these
+/// function objects have): N ≥ 1, default 1.
+fn every_n_steps(f: &Dict, what: &str) -> Result<u64, FoamError> {
+    match f.word_or("writeControl", "timeStep")? {
+        "timeStep" => {}
+        other => return Err(f.error_at(
+            "writeControl",
+            format!(
+                "{what} is written every N steps: writeControl must be timeStep, found '{other}'"
+            ),
+        )),
+    }
+    let every = f.integer_or("writeInterval", 1)?;
+    if every < 1 {
+        return Err(f.error_at(
+            "writeInterval",
+            format!("{what} writeInterval must be a positive number of steps"),
+        ));
+    }
+    Ok(every as u64)
+}
+
 /// The parsed controlDict.
 #[derive(Debug, Clone)]
 pub struct Control {
@@ -242,27 +264,12 @@ impl Control {
                             .into_iter()
                             .map(crate::math::vec3)
                             .collect();
-                        match f.word_or("writeControl", "timeStep")? {
-                            "timeStep" => {}
-                            other => {
-                                return Err(f.error_at(
-                                    "writeControl",
-                                    format!("probes sample every N steps: writeControl must be timeStep, found '{other}'"),
-                                ))
-                            }
-                        }
-                        let every = f.integer_or("writeInterval", 1)?;
-                        if every < 1 {
-                            return Err(f.error_at(
-                                "writeInterval",
-                                "probes writeInterval must be a positive number of steps",
-                            ));
-                        }
+                        let every = every_n_steps(f, "probes")?;
                         probes.push(Probes {
                             name: e.key.clone(),
                             fields,
                             locations,
-                            every: every as u64,
+                            every,
                         });
                     }
                     "forces" => {
@@ -284,27 +291,12 @@ impl Control {
                         if patches.is_empty() {
                             return Err(f.error_at("patches", "forces needs at least one patch"));
                         }
-                        match f.word_or("writeControl", "timeStep")? {
-                            "timeStep" => {}
-                            other => {
-                                return Err(f.error_at(
-                                    "writeControl",
-                                    format!("forces are written every N steps: writeControl must be timeStep, found '{other}'"),
-                                ))
-                            }
-                        }
-                        let every = f.integer_or("writeInterval", 1)?;
-                        if every < 1 {
-                            return Err(f.error_at(
-                                "writeInterval",
-                                "forces writeInterval must be a positive number of steps",
-                            ));
-                        }
+                        let every = every_n_steps(f, "forces")?;
                         forces.push(Forces {
                             name: e.key.clone(),
                             patches,
                             cofr: crate::math::vec3(f.vector_or("CofR", [0.0; 3])?),
-                            every: every as u64,
+                            every,
                         });
                     }
                     "interfaceHeight" => {
@@ -331,26 +323,11 @@ impl Control {
                                 "interfaceHeight needs at least one location",
                             ));
                         }
-                        match f.word_or("writeControl", "timeStep")? {
-                            "timeStep" => {}
-                            other => {
-                                return Err(f.error_at(
-                                    "writeControl",
-                                    format!("interfaceHeight is written every N steps: writeControl must be timeStep, found '{other}'"),
-                                ))
-                            }
-                        }
-                        let every = f.integer_or("writeInterval", 1)?;
-                        if every < 1 {
-                            return Err(f.error_at(
-                                "writeInterval",
-                                "interfaceHeight writeInterval must be a positive number of steps",
-                            ));
-                        }
+                        let every = every_n_steps(f, "interfaceHeight")?;
                         heights.push(InterfaceHeight {
                             name: e.key.clone(),
                             locations,
-                            every: every as u64,
+                            every,
                         });
                     }
                     other => {
