@@ -50,6 +50,8 @@ pub struct SolveSummary {
     pub bytes_per_particle: f64,
     /// `true` when the run resumed from a time folder.
     pub restarted: bool,
+    /// Times a particle had crossed a solid's surface and was put back (boundary particles).
+    pub wall_crossings: u64,
 }
 
 impl std::fmt::Display for SolveSummary {
@@ -72,6 +74,7 @@ impl std::fmt::Display for SolveSummary {
             self.particle_steps_per_second
         )?;
         writeln!(f, "  solver bytes/particle {:.0}", self.bytes_per_particle)?;
+        writeln!(f, "  wall crossings caught {}", self.wall_crossings)?;
         write!(f, "  time folders written {}", self.written.len())
     }
 }
@@ -746,6 +749,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         },
         written: writer.written,
         bytes_per_particle: stepper.memory_bytes() as f64 / n.max(1) as f64,
+        wall_crossings: stepper.wall_crossings(),
         restarted,
     })
 }

@@ -274,6 +274,9 @@ pub trait Stepper: Send {
     /// The loads on the solids from the last [`Stepper::compute`] (empty unless
     /// [`Setup::loads`] and boundary particles): index 0 the domain walls, `k + 1` obstacle `k`.
     fn loads(&self) -> &[SolidLoad];
+    /// How many times a particle had crossed a solid's surface and was put back (boundary
+    /// particles only; a resolved flow has none).
+    fn wall_crossings(&self) -> u64;
 }
 
 /// Builds the stepper for the case's kernel (dispatched once here).
@@ -303,6 +306,8 @@ pub struct Sph<K: KernelSet> {
     pending_dt: Real,
     /// Per-chunk load sums of the force pass.
     load_parts: Vec<f64>,
+    /// Particles the boundary-particle backstop put back inside the solids' surface.
+    wall_crossings: u64,
     /// Loads on the solids from the last `compute` (index: 0 domain walls, k + 1 obstacle k).
     loads: Vec<SolidLoad>,
     /// `p/ρ²` of every particle, from the density pass.
@@ -352,6 +357,7 @@ impl<K: KernelSet> Sph<K> {
             drho: Vec::new(),
             pending_dt: 0.0,
             load_parts: Vec::new(),
+            wall_crossings: 0,
             loads: Vec::new(),
             p_over_rho2: Vec::new(),
         }
@@ -772,17 +778,26 @@ impl<K: KernelSet> Stepper for Sph<K> {
         };
         let integrator = st.integrator;
         let walls = &st.walls;
-        self.ps
+        let backstop = matches!(st.boundary, Boundary::Particles { .. });
+        let caught: u64 = self
+            .ps
             .x
             .par_iter_mut()
             .zip(self.ps.v.par_iter_mut())
             .zip(self.acc.par_iter())
-            .for_each(|((x, v), a)| {
+            .map(|((x, v), a)| {
                 integrator.update(x, v, a, dt);
                 if let Some(e) = restitution {
                     boundary::reflection::reflect(walls, e, x, v);
                 }
-            });
+                if backstop {
+                    boundary::particles_akinci2012::backstop(walls, x, v) as u64
+                } else {
+                    0
+                }
+            })
+            .sum();
+        self.wall_crossings += caught;
         if st.density.continuity() {
             // the density follows at the next `compute`, from the new velocities
             self.pending_dt = dt;
@@ -881,6 +896,10 @@ impl<K: KernelSet> Stepper for Sph<K> {
 
     fn loads(&self) -> &[SolidLoad] {
         &self.loads
+    }
+
+    fn wall_crossings(&self) -> u64 {
+        self.wall_crossings
     }
 
     fn memory_bytes(&self) -> usize {

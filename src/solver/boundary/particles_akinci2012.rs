@@ -31,6 +31,7 @@
 //! The solid surface seen by the fluid is the lattice mid-plane, within Δx/2 of the box face.
 
 use crate::kernel::KernelSet;
+use super::walls::Walls;
 use crate::math::{Aabb, Real, Vec3};
 use crate::neighbors::{CellGrid, NeighborLists};
 use crate::particles::permute;
@@ -283,6 +284,31 @@ impl BoundaryParticles {
             + self.active.capacity()
             + self.grid.memory_bytes()
     }
+}
+
+/// The backstop behind the boundary particles: a fluid particle that has crossed a solid's
+/// surface (a domain face or an obstacle box), which the boundary pressure should prevent but
+/// a violent impact at the numerical speed of sound can force, is mirrored back inside and
+/// loses its velocity into the solid, as an inelastic (e = 0) wall would take it. Returns
+/// whether it acted; the run summary reports the count. Measured on `cases/damBreak` before
+/// it existed: 1–2 of 28 224 particles beyond the walls in 5 of 51 frames.
+#[inline(always)]
+pub fn backstop(walls: &Walls, x: &mut Vec3, v: &mut Vec3) -> bool {
+    let mut acted = false;
+    let (mut pos, mut vel) = (*x, *v);
+    walls.for_each_contact(x, 0.0, |d, n| {
+        if d < 0.0 {
+            acted = true;
+            pos += n * (-2.0 * d);
+            let vn = vel.dot(&n);
+            if vn < 0.0 {
+                vel -= n * vn;
+            }
+        }
+    });
+    *x = pos;
+    *v = vel;
+    acted
 }
 
 #[cfg(test)]
