@@ -217,3 +217,19 @@ fn out_of_range_method_parameters_and_unknown_load_patches_are_errors() {
     assert!(err.contains("akinci2012"), "{err}");
     assert!(time_folders(&dir).is_empty(), "nothing written");
 }
+
+#[test]
+fn non_finite_times_are_errors_not_panics() {
+    // 1e400 overflows to infinity: an error naming the key, never a panic in time naming
+    for (key, value) in [("startTime", "-1e400"), ("endTime", "1e400")] {
+        let (_t, dir) = copy_case("damBreak");
+        set_entry(&dir.join("system/controlDict"), key, value);
+        let (code, err) = run("sph-solve", &dir);
+        assert_eq!(code, 1, "{key} {value}");
+        assert!(
+            err.contains("system/controlDict:") && err.contains(key) && err.contains("finite"),
+            "{err}"
+        );
+        assert!(time_folders(&dir).is_empty(), "nothing written");
+    }
+}

@@ -69,12 +69,14 @@ pub struct InterfaceHeight {
 fn every_n_steps(f: &Dict, what: &str) -> Result<u64, FoamError> {
     match f.word_or("writeControl", "timeStep")? {
         "timeStep" => {}
-        other => return Err(f.error_at(
-            "writeControl",
-            format!(
+        other => {
+            return Err(f.error_at(
+                "writeControl",
+                format!(
                 "{what} is written every N steps: writeControl must be timeStep, found '{other}'"
             ),
-        )),
+            ))
+        }
     }
     let every = f.integer_or("writeInterval", 1)?;
     if every < 1 {
@@ -204,6 +206,11 @@ impl Control {
         };
         let start_time = d.scalar_or("startTime", 0.0)?;
         let end_time = d.scalar("endTime")?;
+        for (key, v) in [("startTime", start_time), ("endTime", end_time)] {
+            if !v.is_finite() {
+                return Err(d.error_at(key, format!("{key} must be a finite time in s, found {v}")));
+            }
+        }
         if end_time < start_time {
             return Err(d.error_at(
                 "endTime",

@@ -30,8 +30,8 @@
 //! fluid half of a surface sample's neighbourhood and over-weight a multi-layer wall about 2×.
 //! The solid surface seen by the fluid is the lattice mid-plane, within Δx/2 of the box face.
 
-use crate::kernel::KernelSet;
 use super::walls::Walls;
+use crate::kernel::KernelSet;
 use crate::math::{Aabb, Real, Vec3};
 use crate::neighbors::{CellGrid, NeighborLists};
 use crate::particles::permute;
