@@ -27,5 +27,6 @@ pub mod particles;
 pub mod registry;
 pub mod solver;
 pub mod surface;
+pub mod trisurface;
 
 pub use error::{Error, Result};

@@ -12,6 +12,7 @@ use crate::io::vtk::{flatten, write_particles_vtu, PointArray};
 use crate::io::IoError;
 use crate::math::{Real, Vec3};
 use crate::particles::ParticleSet;
+use crate::solver::boundary::walls::Solid;
 use crate::solver::time_step::land_on;
 use crate::solver::{new_stepper, Stepper};
 use std::fs;
@@ -612,7 +613,10 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
             } else {
                 g.obstacles
                     .iter()
-                    .find(|(_, o)| (0..3).all(|k| x[k] > o.min[k] && x[k] < o.max[k]))
+                    .find(|(_, o)| match o {
+                        Solid::Box(b) => (0..3).all(|k| x[k] > b.min[k] && x[k] < b.max[k]),
+                        Solid::Mesh(m) => m.contains(x),
+                    })
                     .map(|(n, _)| format!("inside obstacle '{n}'"))
             };
             if let Some(w) = where_ {

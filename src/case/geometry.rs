@@ -7,12 +7,17 @@ use super::foam::{Dict, FoamError, Value};
 pub use crate::math::Aabb;
 use crate::math::{vec3, Real, Vec3};
 use crate::particles::ParticleSet;
-use crate::solver::boundary::particles_akinci2012::in_obstacle;
+use crate::solver::boundary::walls::Solid;
 use crate::solver::hydrostatic_start::Column;
+use crate::trisurface::TriSurface;
+use std::path::Path;
+use std::sync::Arc;
 
 /// Shape of a fluid block.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub enum Shape {
+    /// `type triSurface; file "water.stl";` (in `constant/triSurface/`)
+    Mesh(Arc<TriSurface>),
     /// `type box; min (..); max (..);`
     Box(Aabb),
     /// `type sphere; centre (..); radius r;`
@@ -27,6 +32,7 @@ pub enum Shape {
 impl Shape {
     fn contains(&self, x: &Vec3) -> bool {
         match self {
+            Shape::Mesh(m) => m.contains(x),
             Shape::Box(b) => b.contains(x),
             Shape::Sphere { centre, radius } => (x - centre).norm_squared() <= radius * radius,
         }
@@ -34,6 +40,11 @@ impl Shape {
     /// Height of the shape's top above `floor` along `up`.
     fn top(&self, up: &Vec3) -> Real {
         match self {
+            Shape::Mesh(m) => m
+                .vertices
+                .iter()
+                .map(|v| Vec3::new(v[0] as Real, v[1] as Real, v[2] as Real).dot(up))
+                .fold(Real::MIN, Real::max),
             Shape::Box(b) => {
                 let corners = [b.min, b.max];
                 let mut t = Real::MIN;
@@ -73,8 +84,8 @@ pub struct Geometry {
     pub domain: Aabb,
     /// Fluid blocks, in dictionary order.
     pub fluid: Vec<FluidBlock>,
-    /// Solid box obstacles, in dictionary order.
-    pub obstacles: Vec<(String, Aabb)>,
+    /// Obstacles (boxes and closed surfaces), in dictionary order.
+    pub obstacles: Vec<(String, Solid)>,
 }
 
 fn read_box(d: &Dict) -> Result<Aabb, FoamError> {
@@ -89,9 +100,27 @@ fn read_box(d: &Dict) -> Result<Aabb, FoamError> {
     Ok(Aabb { min, max })
 }
 
+/// `file "name";` of a `triSurface` entry: read from `<case>/constant/triSurface/`.
+fn read_surface(b: &Dict, case_dir: &Path) -> Result<Arc<TriSurface>, FoamError> {
+    let name = b.word("file")?;
+    let path = case_dir.join("constant/triSurface").join(name);
+    if !path.is_file() {
+        return Err(b.error_at(
+            "file",
+            format!(
+                "no surface file {} (triSurface files live in constant/triSurface/)",
+                path.display()
+            ),
+        ));
+    }
+    TriSurface::read(&path)
+        .map(Arc::new)
+        .map_err(|e| b.error_at("file", e.to_string()))
+}
+
 impl Geometry {
-    /// Reads and validates the dictionary.
-    pub fn from_dict(d: &Dict) -> Result<Self, FoamError> {
+    /// Reads and validates the dictionary; surface files are read from `case_dir`.
+    pub fn from_dict(d: &Dict, case_dir: &Path) -> Result<Self, FoamError> {
         // top-level plain entries are user variables for `$macro`s (e.g. `depth 0.146;`)
         for e in d.entries() {
             if matches!(e.value, Value::Dict(_))
@@ -112,29 +141,34 @@ impl Geometry {
                     "expected a fluid block dictionary { type box|sphere; ... }",
                 ));
             };
-            let shape = match b.word("type")? {
-                "box" => {
-                    b.check_keys(&["type", "min", "max", "velocity", "hydrostatic"])?;
-                    Shape::Box(read_box(b)?)
-                }
-                "sphere" => {
-                    b.check_keys(&["type", "centre", "radius", "velocity", "hydrostatic"])?;
-                    let radius = b.scalar("radius")? as Real;
-                    if radius <= 0.0 {
-                        return Err(b.error_at("radius", "sphere radius must be positive"));
+            let shape =
+                match b.word("type")? {
+                    "box" => {
+                        b.check_keys(&["type", "min", "max", "velocity", "hydrostatic"])?;
+                        Shape::Box(read_box(b)?)
                     }
-                    Shape::Sphere {
-                        centre: vec3(b.vector("centre")?),
-                        radius,
+                    "triSurface" => {
+                        b.check_keys(&["type", "file", "velocity", "hydrostatic"])?;
+                        Shape::Mesh(read_surface(b, case_dir)?)
                     }
-                }
-                other => {
-                    return Err(b.error_at(
+                    "sphere" => {
+                        b.check_keys(&["type", "centre", "radius", "velocity", "hydrostatic"])?;
+                        let radius = b.scalar("radius")? as Real;
+                        if radius <= 0.0 {
+                            return Err(b.error_at("radius", "sphere radius must be positive"));
+                        }
+                        Shape::Sphere {
+                            centre: vec3(b.vector("centre")?),
+                            radius,
+                        }
+                    }
+                    other => return Err(b.error_at(
                         "type",
-                        format!("unknown fluid block type '{other}'; valid: box, sphere"),
-                    ))
-                }
-            };
+                        format!(
+                            "unknown fluid block type '{other}'; valid: box, sphere, triSurface"
+                        ),
+                    )),
+                };
             let velocity = vec3(b.vector_or("velocity", [0.0; 3])?);
             fluid.push(FluidBlock {
                 name: e.key.clone(),
@@ -152,18 +186,22 @@ impl Geometry {
                 let Value::Dict(b) = &e.value else {
                     return Err(od.error_at(
                         &e.key,
-                        "expected an obstacle dictionary { type box; min; max; }",
+                        "expected an obstacle dictionary { type box; min; max; } or { type triSurface; file; }",
                     ));
                 };
                 match b.word("type")? {
                     "box" => {
                         b.check_keys(&["type", "min", "max"])?;
-                        obstacles.push((e.key.clone(), read_box(b)?));
+                        obstacles.push((e.key.clone(), Solid::Box(read_box(b)?)));
+                    }
+                    "triSurface" => {
+                        b.check_keys(&["type", "file"])?;
+                        obstacles.push((e.key.clone(), Solid::Mesh(read_surface(b, case_dir)?)));
                     }
                     other => {
                         return Err(b.error_at(
                             "type",
-                            format!("unknown obstacle type '{other}'; valid: box"),
+                            format!("unknown obstacle type '{other}'; valid: box, triSurface"),
                         ))
                     }
                 }
@@ -178,8 +216,7 @@ impl Geometry {
 
     /// Seeds particles on the lattice of spacing `dx`: a lattice point becomes a particle of the
     /// first block containing it, unless it belongs to an obstacle
-    /// ([`crate::solver::boundary::particles_akinci2012::in_obstacle`], shared with the boundary
-    /// sampling) or lies outside the domain. Particles are created in lattice order (x fastest),
+    /// ([`Solid::holds_lattice_point`], shared with the boundary sampling) or lies outside the domain. Particles are created in lattice order (x fastest),
     /// ids 0..N−1; the second vector holds each particle's block index.
     pub fn seed(&self, dx: Real, rho0: Real) -> (ParticleSet, Vec<u32>) {
         let mut set = ParticleSet::default();
@@ -195,7 +232,10 @@ impl Geometry {
                     let Some(bi) = self.fluid.iter().position(|b| b.shape.contains(&x)) else {
                         continue;
                     };
-                    let in_solid = self.obstacles.iter().any(|(_, o)| in_obstacle(&x, o, dx));
+                    let in_solid = self
+                        .obstacles
+                        .iter()
+                        .any(|(_, o)| o.holds_lattice_point(&x, dx));
                     if !in_solid {
                         set.push(x, self.fluid[bi].velocity, rho0);
                         block_of.push(bi as u32);

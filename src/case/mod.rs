@@ -67,7 +67,12 @@ impl Case {
             vec3(self.physical.g),
             Walls {
                 domain: self.geometry.domain,
-                obstacles: self.geometry.obstacles.iter().map(|(_, b)| *b).collect(),
+                obstacles: self
+                    .geometry
+                    .obstacles
+                    .iter()
+                    .map(|(_, b)| b.clone())
+                    .collect(),
             },
             self.control.max_co,
             self.control.max_delta_t,
@@ -131,12 +136,32 @@ impl Case {
             &foam::read_file(&dir.join("constant/physicalProperties"))?,
             &foam::read_file(&dir.join("constant/g"))?,
         )?;
-        let geometry = Geometry::from_dict(&foam::read_file(&dir.join("system/geometryDict"))?)?;
+        let geometry =
+            Geometry::from_dict(&foam::read_file(&dir.join("system/geometryDict"))?, dir)?;
         let sph = SphSettings::from_dict(
             &foam::read_file(&dir.join("system/sphDict"))?,
             &physical,
             &geometry,
         )?;
+        // mesh obstacles are sampled into boundary particles: the other walls handle boxes only
+        if let Some((name, _)) = geometry
+            .obstacles
+            .iter()
+            .find(|(_, o)| matches!(o, crate::solver::boundary::walls::Solid::Mesh(_)))
+        {
+            if !matches!(
+                sph.methods.boundary,
+                crate::solver::boundary::Boundary::Particles { .. }
+            ) {
+                let d = foam::read_file(&dir.join("system/sphDict"))?;
+                return Err(d
+                    .error_at(
+                        "boundary",
+                        format!("the triSurface obstacle '{name}' of system/geometryDict needs boundary akinci2012 (the other boundary methods handle boxes only)"),
+                    )
+                    .into());
+            }
+        }
         // forces function objects name solids of geometryDict and need boundary particles
         for fo in &control.forces {
             let at = control_dict.subdict("functions")?.subdict(&fo.name)?;

@@ -30,7 +30,7 @@
 //! fluid half of a surface sample's neighbourhood and over-weight a multi-layer wall about 2×.
 //! The solid surface seen by the fluid is the lattice mid-plane, within Δx/2 of the box face.
 
-use super::walls::Walls;
+use super::walls::{Solid, Walls};
 use crate::kernel::KernelSet;
 use crate::math::{Aabb, Real, Vec3};
 use crate::neighbors::{CellGrid, NeighborLists};
@@ -91,12 +91,13 @@ pub struct BoundaryParticles {
 }
 
 impl BoundaryParticles {
-    /// Samples the walls of `domain` and the `obstacles` on the fluid lattice of spacing `dx`,
+    /// Samples the walls of `domain` and the `obstacles` (boxes or closed surfaces) on the fluid
+    /// lattice of spacing `dx`,
     /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass). `cell` is
     /// the neighbour-grid cell size.
     pub fn sample_boxes(
         domain: &Aabb,
-        obstacles: &[Aabb],
+        obstacles: &[Solid],
         dx: Real,
         layers: usize,
         psi: Real,
@@ -123,7 +124,7 @@ impl BoundaryParticles {
                         let x = at(i, j, k);
                         obstacles
                             .iter()
-                            .position(|o| in_obstacle(&x, o, dx))
+                            .position(|o| o.holds_lattice_point(&x, dx))
                             .map_or(0, |o| 2 + o as u16)
                     };
                     class[idx(i, j, k)] = c;
@@ -331,7 +332,7 @@ mod tests {
             min: Vec3::new(0.1, 0.0, 0.0),
             max: Vec3::new(0.12, 0.04, 0.2),
         };
-        let b = BoundaryParticles::sample_boxes(&domain, &[step], dx, 2, m, dx);
+        let b = BoundaryParticles::sample_boxes(&domain, &[Solid::Box(step)], dx, 2, m, dx);
         let fluid: Vec<Vec3> = (0..20)
             .flat_map(|k| (0..20).flat_map(move |j| (0..20).map(move |i| (i, j, k))))
             .map(|(i, j, kk)| Vec3::new(i as f32 + 0.5, j as f32 + 0.5, kk as f32 + 0.5) * dx)

@@ -1,15 +1,47 @@
 //! Distances from a particle to the solid surfaces: the six faces of the domain box (fluid
-//! inside) and the surface of each box obstacle (fluid outside).
+//! inside) and the surface of each box obstacle (fluid outside); and the obstacles themselves,
+//! boxes or closed triangle surfaces.
 
 use crate::math::{Aabb, Real, Vec3};
+use crate::trisurface::TriSurface;
+use std::sync::Arc;
+
+/// A solid obstacle: a box, or a closed triangle surface (boundary particles only).
+#[derive(Debug, Clone)]
+pub enum Solid {
+    /// An axis-aligned box.
+    Box(Aabb),
+    /// A closed triangle surface.
+    Mesh(Arc<TriSurface>),
+}
+
+impl Solid {
+    /// `true` when lattice point `x` at spacing `dx` belongs to the solid: inside it or
+    /// strictly within Δx/2 of it (the test that keeps fluid out of it and makes the boundary
+    /// samples).
+    #[inline]
+    pub fn holds_lattice_point(&self, x: &Vec3, dx: Real) -> bool {
+        match self {
+            Solid::Box(o) => super::particles_akinci2012::in_obstacle(x, o, dx),
+            Solid::Mesh(m) => m.contains_with_margin(x, 0.5 * dx * 0.999),
+        }
+    }
+    /// The box, for the methods that handle boxes only.
+    pub fn as_box(&self) -> Option<&Aabb> {
+        match self {
+            Solid::Box(b) => Some(b),
+            Solid::Mesh(_) => None,
+        }
+    }
+}
 
 /// The solid surfaces of a case.
 #[derive(Debug, Clone)]
 pub struct Walls {
     /// Domain box (fluid inside).
     pub domain: Aabb,
-    /// Box obstacles (fluid outside).
-    pub obstacles: Vec<Aabb>,
+    /// Obstacles (fluid outside), in geometryDict order.
+    pub obstacles: Vec<Solid>,
 }
 
 impl Walls {
@@ -47,10 +79,11 @@ impl Walls {
         d
     }
 
-    /// [`Walls::for_each_contact`] for the obstacles only.
+    /// [`Walls::for_each_contact`] for the box obstacles only (distances to a mesh obstacle are
+    /// not computed: meshes need boundary particles, which sample them instead).
     #[inline(always)]
     pub fn for_each_obstacle_contact(&self, x: &Vec3, cutoff: Real, mut f: impl FnMut(Real, Vec3)) {
-        for o in &self.obstacles {
+        for o in self.obstacles.iter().filter_map(Solid::as_box) {
             let q = x.sup(&o.min).inf(&o.max);
             let diff = x - q;
             let d2 = diff.norm_squared();

@@ -1,0 +1,355 @@
+//! Closed triangle surfaces (`constant/triSurface/*.stl|obj`, OpenFOAM's place for them) and
+//! the inside test that seeds fluid in them and samples them into boundary particles.
+//!
+//! Inside test: the generalized winding number of Jacobson, Kavan & Sorkine-Hornung (2013),
+//! "Robust inside-outside segmentation using generalized winding numbers", ACM TOG 32(4),
+//! eq. 3–4: `w(p) = (1/4π) Σ_t Ω_t(p)`, the solid angles of the triangles seen from `p`, each
+//! by the formula of Van Oosterom & Strackee (1983), "The solid angle of a plane triangle",
+//! IEEE Trans. Biomed. Eng. 30(2): `tan(Ω/2) = a·(b × c) / (|a||b||c| + (a·b)|c| + (b·c)|a| +
+//! (c·a)|b|)` with `a, b, c` the corners relative to `p`. `w` is 1 inside a closed, outward-
+//! oriented surface and 0 outside, and degrades gracefully near small defects; a point is
+//! inside when `w > ½`. Files are read with the `stl_io` (ASCII and binary STL) and `tobj`
+//! (OBJ) crates; a surface that is empty, open or non-manifold (an edge not shared by exactly
+//! two triangles) is an error naming the file.
+
+use crate::math::{Aabb, Real, Vec3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// A surface that cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {msg}")]
+pub struct SurfaceError {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong and what was expected.
+    pub msg: String,
+}
+
+/// A closed triangle surface, in f64 for the inside test.
+#[derive(Debug, Clone)]
+pub struct TriSurface {
+    /// The file it was read from.
+    pub path: PathBuf,
+    /// Vertices [m].
+    pub vertices: Vec<[f64; 3]>,
+    /// Triangles (vertex indices, counter-clockwise seen from outside).
+    pub triangles: Vec<[u32; 3]>,
+    /// Bounding box.
+    pub bounds: Aabb,
+}
+
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn norm(a: &[f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+impl TriSurface {
+    /// Reads an STL (ASCII or binary) or OBJ file and checks that it is a closed 2-manifold.
+    pub fn read(path: &Path) -> Result<Self, SurfaceError> {
+        let err = |msg: String| SurfaceError {
+            path: path.to_path_buf(),
+            msg,
+        };
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        let (vertices, triangles): (Vec<[f64; 3]>, Vec<[usize; 3]>) = match ext.as_str() {
+            "stl" => {
+                let mut f = std::fs::File::open(path)
+                    .map_err(|e| err(format!("cannot open the surface file: {e}")))?;
+                let m = stl_io::read_stl(&mut f)
+                    .map_err(|e| err(format!("not a readable STL file (ASCII or binary): {e}")))?;
+                (
+                    m.vertices
+                        .iter()
+                        .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+                        .collect(),
+                    m.faces.iter().map(|t| t.vertices).collect(),
+                )
+            }
+            "obj" => {
+                let opts = tobj::LoadOptions {
+                    triangulate: true,
+                    single_index: true,
+                    ..Default::default()
+                };
+                let (models, _) = tobj::load_obj(path, &opts)
+                    .map_err(|e| err(format!("not a readable OBJ file: {e}")))?;
+                let (mut v, mut t) = (Vec::new(), Vec::new());
+                for m in models {
+                    let base = v.len();
+                    v.extend(
+                        m.mesh
+                            .positions
+                            .chunks_exact(3)
+                            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]),
+                    );
+                    t.extend(m.mesh.indices.chunks_exact(3).map(|i| {
+                        [
+                            base + i[0] as usize,
+                            base + i[1] as usize,
+                            base + i[2] as usize,
+                        ]
+                    }));
+                }
+                (v, t)
+            }
+            other => {
+                return Err(err(format!(
+                    "unknown surface format '.{other}'; expected .stl or .obj"
+                )))
+            }
+        };
+        Self::new(path, vertices, triangles)
+    }
+
+    /// A surface from vertices and triangles: welds identical vertices and checks it.
+    pub fn new(
+        path: &Path,
+        vertices: Vec<[f64; 3]>,
+        triangles: Vec<[usize; 3]>,
+    ) -> Result<Self, SurfaceError> {
+        let err = |msg: String| SurfaceError {
+            path: path.to_path_buf(),
+            msg,
+        };
+        if triangles.is_empty() {
+            return Err(err("the surface has no triangle".into()));
+        }
+        // weld vertices with identical coordinates (STL repeats them per facet)
+        let mut id: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut verts = Vec::new();
+        let mut remap = Vec::with_capacity(vertices.len());
+        for v in &vertices {
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(err(format!("a vertex is not finite: {v:?}")));
+            }
+            let key = [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()];
+            let k = *id.entry(key).or_insert_with(|| {
+                verts.push(*v);
+                (verts.len() - 1) as u32
+            });
+            remap.push(k);
+        }
+        let mut tris = Vec::with_capacity(triangles.len());
+        for t in &triangles {
+            if t.iter().any(|&i| i >= remap.len()) {
+                return Err(err(format!("a triangle refers to a missing vertex: {t:?}")));
+            }
+            let t = [remap[t[0]], remap[t[1]], remap[t[2]]];
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                continue; // degenerate: no area, no solid angle
+            }
+            tris.push(t);
+        }
+        // closed 2-manifold: every edge shared by exactly two triangles, in opposite directions
+        let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+        for t in &tris {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let e = edges.entry((a.min(b), a.max(b))).or_insert((0, 0));
+                if a < b {
+                    e.0 += 1;
+                } else {
+                    e.1 += 1;
+                }
+            }
+        }
+        let mut bad: Vec<_> = edges
+            .iter()
+            .filter(|(_, &(f, r))| f + r != 2 || f != 1)
+            .map(|(&(a, b), &(f, r))| (a, b, f + r))
+            .collect();
+        bad.sort();
+        if let Some(&(a, b, n)) = bad.first() {
+            let pa = verts[a as usize];
+            let pb = verts[b as usize];
+            let what = if n == 1 {
+                "open (a hole)"
+            } else if n == 2 {
+                "inconsistently oriented"
+            } else {
+                "non-manifold"
+            };
+            return Err(err(format!(
+                "the surface must be closed and manifold, but it is {what}: {} edges are not shared by exactly two consistently oriented triangles, e.g. the edge ({} {} {})–({} {} {}) has {n}",
+                bad.len(),
+                pa[0], pa[1], pa[2], pb[0], pb[1], pb[2]
+            )));
+        }
+        let mut lo = [f64::MAX; 3];
+        let mut hi = [f64::MIN; 3];
+        for v in &verts {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        let mut s = Self {
+            path: path.to_path_buf(),
+            vertices: verts,
+            triangles: tris,
+            bounds: Aabb {
+                min: Vec3::new(lo[0] as Real, lo[1] as Real, lo[2] as Real),
+                max: Vec3::new(hi[0] as Real, hi[1] as Real, hi[2] as Real),
+            },
+        };
+        // inward-facing triangles give w = −1 inside: flip them once
+        if s.signed_volume() < 0.0 {
+            for t in &mut s.triangles {
+                t.swap(1, 2);
+            }
+        }
+        Ok(s)
+    }
+
+    /// Enclosed volume [m³] (divergence theorem), negative for inward-facing triangles.
+    pub fn signed_volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (
+                    &self.vertices[t[0] as usize],
+                    &self.vertices[t[1] as usize],
+                    &self.vertices[t[2] as usize],
+                );
+                dot(a, &cross(b, c)) / 6.0
+            })
+            .sum()
+    }
+
+    /// The generalized winding number at `p`.
+    pub fn winding_number(&self, p: &[f64; 3]) -> f64 {
+        let mut sum = 0.0;
+        for t in &self.triangles {
+            let a = sub(&self.vertices[t[0] as usize], p);
+            let b = sub(&self.vertices[t[1] as usize], p);
+            let c = sub(&self.vertices[t[2] as usize], p);
+            let (la, lb, lc) = (norm(&a), norm(&b), norm(&c));
+            let num = dot(&a, &cross(&b, &c));
+            let den = la * lb * lc + dot(&a, &b) * lc + dot(&b, &c) * la + dot(&c, &a) * lb;
+            sum += 2.0 * num.atan2(den);
+        }
+        sum / (4.0 * std::f64::consts::PI)
+    }
+
+    /// `true` when `x` lies inside the surface (`w > ½`).
+    pub fn contains(&self, x: &Vec3) -> bool {
+        let b = &self.bounds;
+        if (0..3).any(|k| x[k] < b.min[k] || x[k] > b.max[k]) {
+            return false;
+        }
+        self.winding_number(&[x.x as f64, x.y as f64, x.z as f64]) > 0.5
+    }
+
+    /// `true` when `x` lies inside the surface or within `margin` of it, approximately: the
+    /// points `x ± margin` along each axis are tested too (used to keep fluid lattice points
+    /// that touch a mesh obstacle out of it, as the box obstacles do with their Δx/2 margin).
+    pub fn contains_with_margin(&self, x: &Vec3, margin: Real) -> bool {
+        if self.contains(x) {
+            return true;
+        }
+        let b = &self.bounds;
+        if (0..3).any(|k| x[k] < b.min[k] - margin || x[k] > b.max[k] + margin) {
+            return false;
+        }
+        (0..3).any(|k| {
+            let mut e = Vec3::zeros();
+            e[k] = margin;
+            self.contains(&(x + e)) || self.contains(&(x - e))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube(flip: bool) -> Vec<[usize; 3]> {
+        // unit cube, outward counter-clockwise faces
+        let mut t = vec![
+            [0, 2, 1],
+            [0, 3, 2],
+            [4, 5, 6],
+            [4, 6, 7],
+            [0, 1, 5],
+            [0, 5, 4],
+            [1, 2, 6],
+            [1, 6, 5],
+            [2, 3, 7],
+            [2, 7, 6],
+            [3, 0, 4],
+            [3, 4, 7],
+        ];
+        if flip {
+            for f in &mut t {
+                f.swap(1, 2);
+            }
+        }
+        t
+    }
+    fn cube_vertices() -> Vec<[f64; 3]> {
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [0.0, 1.0, 1.0],
+        ]
+    }
+
+    #[test]
+    fn winding_number_is_one_inside_and_zero_outside_either_orientation() {
+        for flip in [false, true] {
+            let s = TriSurface::new(Path::new("cube.stl"), cube_vertices(), cube(flip)).unwrap();
+            let w_in = s.winding_number(&[0.3, 0.6, 0.5]);
+            let w_out = s.winding_number(&[1.4, 0.5, 0.5]);
+            println!(
+                "flip {flip}: volume {:.6}, w inside {w_in:.9}, outside {w_out:.2e}",
+                s.signed_volume()
+            );
+            assert!((w_in - 1.0).abs() < 1e-9 && w_out.abs() < 1e-9);
+            assert!((s.signed_volume() - 1.0).abs() < 1e-12);
+            assert!(
+                s.contains(&Vec3::new(0.99, 0.01, 0.5)) && !s.contains(&Vec3::new(1.01, 0.5, 0.5))
+            );
+        }
+    }
+
+    #[test]
+    fn open_and_empty_surfaces_are_errors_naming_the_file() {
+        let mut t = cube(false);
+        t.pop();
+        let e = TriSurface::new(
+            Path::new("constant/triSurface/hull.stl"),
+            cube_vertices(),
+            t,
+        )
+        .unwrap_err()
+        .to_string();
+        println!("{e}");
+        assert!(e.contains("constant/triSurface/hull.stl") && e.contains("open"));
+        let e = TriSurface::new(Path::new("empty.stl"), vec![], vec![])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("empty.stl") && e.contains("no triangle"));
+    }
+}
