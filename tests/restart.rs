@@ -4,18 +4,6 @@
 
 mod common;
 use common::*;
-use std::path::Path;
-
-fn solve(dir: &Path) -> sphwater::app::SolveSummary {
-    sphwater::app::run_solve(
-        dir,
-        &sphwater::app::SolveOptions {
-            threads: None,
-            quiet: true,
-        },
-    )
-    .expect("solve")
-}
 
 fn check(format: &str) {
     let setup = |end: &str| {

@@ -7,18 +7,6 @@ mod common;
 use common::*;
 use sphwater::case::Case;
 use sphwater::solver::boundary::walls::Solid;
-use std::path::Path;
-
-fn solve(dir: &Path) -> sphwater::app::SolveSummary {
-    sphwater::app::run_solve(
-        dir,
-        &sphwater::app::SolveOptions {
-            threads: None,
-            quiet: true,
-        },
-    )
-    .expect("solve")
-}
 
 #[test]
 fn mesh_column_seeds_the_box_lattice_and_the_cylinder_stays_dry() {

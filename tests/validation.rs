@@ -18,17 +18,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn solve(dir: &Path) {
-    sphwater::app::run_solve(
-        dir,
-        &sphwater::app::SolveOptions {
-            threads: None,
-            quiet: true,
-        },
-    )
-    .expect("solve");
-}
-
 /// Positions of the latest time folder.
 fn latest_positions(dir: &Path) -> (f64, Vec<[f64; 3]>) {
     let folders = sphwater::app::solve::time_folders(dir, "water").unwrap();

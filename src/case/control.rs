@@ -64,6 +64,15 @@ pub struct InterfaceHeight {
     pub every: u64,
 }
 
+/// Checks a function object's keys (its own plus `type`, `libs`, `writeControl`,
+/// `writeInterval`, `enabled`) and returns whether it is enabled.
+fn function_enabled(f: &Dict, own: &[&str]) -> Result<bool, FoamError> {
+    let mut keys = vec!["type", "libs", "writeControl", "writeInterval", "enabled"];
+    keys.extend_from_slice(own);
+    f.check_keys(&keys)?;
+    f.boolean_or("enabled", true)
+}
+
 /// `writeControl timeStep; writeInterval N;` of a function object (the only control these
 /// function objects have): N ≥ 1, default 1.
 fn every_n_steps(f: &Dict, what: &str) -> Result<u64, FoamError> {
@@ -245,16 +254,7 @@ impl Control {
                 };
                 match f.word("type")? {
                     "probes" => {
-                        f.check_keys(&[
-                            "type",
-                            "libs",
-                            "fields",
-                            "probeLocations",
-                            "writeControl",
-                            "writeInterval",
-                            "enabled",
-                        ])?;
-                        if !f.boolean_or("enabled", true)? {
+                        if !function_enabled(f, &["fields", "probeLocations"])? {
                             continue;
                         }
                         let fields = f.word_list("fields")?;
@@ -280,18 +280,7 @@ impl Control {
                         });
                     }
                     "forces" => {
-                        f.check_keys(&[
-                            "type",
-                            "libs",
-                            "patches",
-                            "CofR",
-                            "rho",
-                            "rhoInf",
-                            "writeControl",
-                            "writeInterval",
-                            "enabled",
-                        ])?;
-                        if !f.boolean_or("enabled", true)? {
+                        if !function_enabled(f, &["patches", "CofR", "rho", "rhoInf"])? {
                             continue;
                         }
                         let patches = f.word_list("patches")?;
@@ -307,16 +296,7 @@ impl Control {
                         });
                     }
                     "interfaceHeight" => {
-                        f.check_keys(&[
-                            "type",
-                            "libs",
-                            "alpha",
-                            "locations",
-                            "writeControl",
-                            "writeInterval",
-                            "enabled",
-                        ])?;
-                        if !f.boolean_or("enabled", true)? {
+                        if !function_enabled(f, &["alpha", "locations"])? {
                             continue;
                         }
                         let locations: Vec<Vec3> = f

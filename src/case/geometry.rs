@@ -141,34 +141,35 @@ impl Geometry {
                     "expected a fluid block dictionary { type box|sphere; ... }",
                 ));
             };
-            let shape =
-                match b.word("type")? {
-                    "box" => {
-                        b.check_keys(&["type", "min", "max", "velocity", "hydrostatic"])?;
-                        Shape::Box(read_box(b)?)
+            let shape = match b.word("type")? {
+                "box" => {
+                    b.check_keys(&["type", "min", "max", "velocity", "hydrostatic"])?;
+                    Shape::Box(read_box(b)?)
+                }
+                "triSurface" => {
+                    b.check_keys(&["type", "file", "velocity", "hydrostatic"])?;
+                    Shape::Mesh(read_surface(b, case_dir)?)
+                }
+                "sphere" => {
+                    b.check_keys(&["type", "centre", "radius", "velocity", "hydrostatic"])?;
+                    let radius = b.scalar("radius")? as Real;
+                    if radius <= 0.0 {
+                        return Err(b.error_at("radius", "sphere radius must be positive"));
                     }
-                    "triSurface" => {
-                        b.check_keys(&["type", "file", "velocity", "hydrostatic"])?;
-                        Shape::Mesh(read_surface(b, case_dir)?)
+                    Shape::Sphere {
+                        centre: vec3(b.vector("centre")?),
+                        radius,
                     }
-                    "sphere" => {
-                        b.check_keys(&["type", "centre", "radius", "velocity", "hydrostatic"])?;
-                        let radius = b.scalar("radius")? as Real;
-                        if radius <= 0.0 {
-                            return Err(b.error_at("radius", "sphere radius must be positive"));
-                        }
-                        Shape::Sphere {
-                            centre: vec3(b.vector("centre")?),
-                            radius,
-                        }
-                    }
-                    other => return Err(b.error_at(
+                }
+                other => {
+                    return Err(b.error_at(
                         "type",
                         format!(
                             "unknown fluid block type '{other}'; valid: box, sphere, triSurface"
                         ),
-                    )),
-                };
+                    ))
+                }
+            };
             let velocity = vec3(b.vector_or("velocity", [0.0; 3])?);
             fluid.push(FluidBlock {
                 name: e.key.clone(),

@@ -138,23 +138,20 @@ impl Case {
         )?;
         let geometry =
             Geometry::from_dict(&foam::read_file(&dir.join("system/geometryDict"))?, dir)?;
-        let sph = SphSettings::from_dict(
-            &foam::read_file(&dir.join("system/sphDict"))?,
-            &physical,
-            &geometry,
-        )?;
+        let sph_dict = foam::read_file(&dir.join("system/sphDict"))?;
+        let sph = SphSettings::from_dict(&sph_dict, &physical, &geometry)?;
+        let particles = matches!(
+            sph.methods.boundary,
+            crate::solver::boundary::Boundary::Particles { .. }
+        );
         // mesh obstacles are sampled into boundary particles: the other walls handle boxes only
         if let Some((name, _)) = geometry
             .obstacles
             .iter()
             .find(|(_, o)| matches!(o, crate::solver::boundary::walls::Solid::Mesh(_)))
         {
-            if !matches!(
-                sph.methods.boundary,
-                crate::solver::boundary::Boundary::Particles { .. }
-            ) {
-                let d = foam::read_file(&dir.join("system/sphDict"))?;
-                return Err(d
+            if !particles {
+                return Err(sph_dict
                     .error_at(
                         "boundary",
                         format!("the triSurface obstacle '{name}' of system/geometryDict needs boundary akinci2012 (the other boundary methods handle boxes only)"),
@@ -178,10 +175,7 @@ impl Case {
                     )
                     .into());
             }
-            if !matches!(
-                sph.methods.boundary,
-                crate::solver::boundary::Boundary::Particles { .. }
-            ) {
+            if !particles {
                 return Err(at
                     .error_at(
                         "type",

@@ -76,10 +76,10 @@ pub fn apply(
         let d = (c.top as f64 - height).max(0.0);
         let depth_bottom = (c.top - c.bottom) as f64;
         let pi = rho0 * gn * d;
-        let d_new = compressed_depth(eos, gn, pi);
-        let bottom_new = compressed_depth(eos, gn, rho0 * gn * depth_bottom);
-        // height above the block's bottom: before D − d, after D' − d'
         if compress {
+            // height above the block's bottom: before D − d, after D' − d'
+            let d_new = compressed_depth(eos, gn, pi);
+            let bottom_new = compressed_depth(eos, gn, rho0 * gn * depth_bottom);
             let shift = (bottom_new - d_new) - (depth_bottom - d);
             x[i] += up * shift as Real;
         }

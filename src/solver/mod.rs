@@ -428,6 +428,18 @@ impl<K: KernelSet> Sph<K> {
             });
     }
 
+    /// The part of the support at `x` filled by boundary particles, Σ_b (ψ_b/ρ0) W(x − x_b).
+    fn solid_fraction(&self, x: &Vec3) -> Real {
+        let mut solid = 0.0;
+        if let Some(b) = &self.bnd {
+            let rho0 = self.setup.rho0;
+            b.for_each_neighbor(x, self.setup.h, |j, _, r2| {
+                solid += b.psi[j] / rho0 * self.k.w(r2)
+            });
+        }
+        solid
+    }
+
     /// Continuity density, integrated symplectically: `ρ^{n+1} = ρ^n + Δt^n dρ/dt(x^{n+1},
     /// v^{n+1})`, evaluated here, after `advance` moved the particles with the new velocities
     /// (evaluated with the old velocities instead, the density–velocity update is explicit
@@ -851,13 +863,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
         // Shepard normalisation; a point is dry when fluid fills less than a quarter of the
         // open part of its support (the rest being wall: a probe in a floor-wall corner has
         // a quarter of a neighbourhood even when submerged)
-        let mut solid = 0.0;
-        if let Some(b) = &self.bnd {
-            let rho0 = self.setup.rho0;
-            b.for_each_neighbor(x, self.setup.h, |j, _, r2| {
-                solid += b.psi[j] / rho0 * self.k.w(r2)
-            });
-        }
+        let solid = self.solid_fraction(x);
         if wsum < 0.25 * (1.0 - solid).max(0.0) || wsum <= 0.0 {
             return None;
         }
@@ -874,12 +880,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.grid.for_each_neighbor(&self.ps.x, x, h, |j, _, r2| {
             w += m / self.ps.rho[j] * self.k.w(r2)
         });
-        let mut solid = 0.0;
-        if let Some(b) = &self.bnd {
-            let rho0 = self.setup.rho0;
-            b.for_each_neighbor(x, h, |j, _, r2| solid += b.psi[j] / rho0 * self.k.w(r2));
-        }
-        let open = 1.0 - solid;
+        let open = 1.0 - self.solid_fraction(x);
         if open <= 0.05 {
             return None;
         }

@@ -12,7 +12,7 @@ Standard viscosity, no surface tension, no export, SPlisHSPlasH's default bounda
 stepping and particle-steps per second, then the medians and the ratio ours/theirs.
 
     python3 tests/bench/solver_vs_splishsplash.py \
-        --python /work/scratch/sphvenv/bin/python --steps 300 --repeat 3 --threads 2
+        --python .peers-venv/bin/python --steps 300 --repeat 3 --threads 2
 
 Only the stepping is timed on both sides: ours times its step loop itself (after seeding and
 a first density pass); for SPlisHSPlasH a per-step callback (`setTimeStepCB`) stamps the
@@ -183,7 +183,7 @@ def find_box_obj(python):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--ours", default="target/release/examples/solver_bench")
-    ap.add_argument("--python", default="/work/scratch/sphvenv/bin/python",
+    ap.add_argument("--python", default=".peers-venv/bin/python",
                     help="python of a venv with pysplishsplash")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warmup", type=int, default=2,

@@ -75,6 +75,18 @@ pub fn set_entry(file: &Path, key: &str, value: &str) {
     fs::write(file, out).unwrap();
 }
 
+/// Runs the case in `dir` quietly on all cores, as `sph-solve` does.
+pub fn solve(dir: &Path) -> sphwater::app::SolveSummary {
+    sphwater::app::run_solve(
+        dir,
+        &sphwater::app::SolveOptions {
+            threads: None,
+            quiet: true,
+        },
+    )
+    .expect("solve")
+}
+
 /// Path of a built binary of this package.
 pub fn bin(name: &str) -> PathBuf {
     match name {
