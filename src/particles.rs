@@ -16,6 +16,12 @@ pub struct ParticleSet {
     pub p: Vec<Real>,
     /// Stable identity 0..N−1.
     pub id: Vec<u32>,
+    /// Summed stiffness κ = p/ρ [m²/s²] of the last constant-density solve (implicit
+    /// solvers only, else empty): the next step's warm start.
+    pub kappa: Vec<Real>,
+    /// Summed divergence stiffness κ^v [m²/s²] of the last divergence-free solve (implicit
+    /// solvers only, else empty); the pressure is `ρ (κ + κ^v)`.
+    pub kappa_v: Vec<Real>,
 }
 
 impl ParticleSet {
@@ -42,12 +48,18 @@ impl ParticleSet {
         permute(perm, &mut self.rho, &mut scratch.s);
         permute(perm, &mut self.p, &mut scratch.s);
         permute(perm, &mut self.id, &mut scratch.u);
+        for a in [&mut self.kappa, &mut self.kappa_v] {
+            if !a.is_empty() {
+                permute(perm, a, &mut scratch.s);
+            }
+        }
     }
     /// Bytes held by the particle arrays.
     pub fn memory_bytes(&self) -> usize {
         self.x.capacity() * 12
             + self.v.capacity() * 12
             + (self.rho.capacity() + self.p.capacity() + self.id.capacity()) * 4
+            + (self.kappa.capacity() + self.kappa_v.capacity()) * 4
     }
 }
 

@@ -184,6 +184,7 @@ impl<T, C> FamilyInfo for Family<T, C> {
 /// The solver's method families, in the order a step uses them.
 pub static SOLVER_FAMILIES: &[&dyn FamilyInfo] = &[
     &crate::kernel::FAMILY,
+    &crate::solver::pressure_solver::FAMILY,
     &crate::solver::eos::FAMILY,
     &crate::solver::density_diffusion::FAMILY,
     &crate::solver::pressure_force::FAMILY,

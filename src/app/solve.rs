@@ -13,6 +13,7 @@ use crate::io::IoError;
 use crate::math::{Real, Vec3};
 use crate::particles::ParticleSet;
 use crate::solver::boundary::walls::Solid;
+use crate::solver::pressure_solver::SolverStats;
 use crate::solver::time_step::land_on;
 use crate::solver::{new_stepper, Stepper};
 use std::fs;
@@ -53,6 +54,8 @@ pub struct SolveSummary {
     pub restarted: bool,
     /// Times a particle had crossed a solid's surface and was put back (boundary particles).
     pub wall_crossings: u64,
+    /// Iterations and errors of the implicit pressure solver over this run (`None` for WCSPH).
+    pub pressure_solver: Option<SolverStats>,
 }
 
 impl std::fmt::Display for SolveSummary {
@@ -76,6 +79,18 @@ impl std::fmt::Display for SolveSummary {
         )?;
         writeln!(f, "  solver bytes/particle {:.0}", self.bytes_per_particle)?;
         writeln!(f, "  wall crossings caught {}", self.wall_crossings)?;
+        if let Some(st) = &self.pressure_solver {
+            let n = st.steps.max(1) as f64;
+            writeln!(
+                f,
+                "  pressure solver      {:.2} density + {:.2} divergence iterations per step; last errors {:.4} % and {:.4} %; {} steps not converged",
+                st.iterations as f64 / n,
+                st.iterations_v as f64 / n,
+                100.0 * st.density_error,
+                100.0 * st.divergence_error,
+                st.unconverged
+            )?;
+        }
         write!(f, "  time folders written {}", self.written.len())
     }
 }
@@ -151,6 +166,25 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             rho.len()
         )));
     }
+    // the implicit solvers' warm start: without it a restart would not be bit for bit
+    let mut warm = Vec::new();
+    for name in ["kappa", "kappaV"] {
+        let f = lag.join(name);
+        let a = if f.is_file() {
+            ff::read_scalar_field(&f)?
+        } else {
+            Vec::new()
+        };
+        if !a.is_empty() && a.len() != n {
+            return Err(restart_err(format!(
+                "positions has {n} particles, {name} {}: expected equal sizes",
+                a.len()
+            )));
+        }
+        warm.push(a);
+    }
+    let kappa_v = warm.pop().unwrap_or_default();
+    let kappa = warm.pop().unwrap_or_default();
     Ok((
         ParticleSet {
             x,
@@ -158,6 +192,8 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             rho,
             p: vec![0.0; n],
             id,
+            kappa,
+            kappa_v,
         },
         t,
         step,
@@ -196,6 +232,10 @@ impl Writer<'_> {
         ff::write_field(&lag.join("rho"), &loc, "rho", fmt, &ps.rho)?;
         ff::write_field(&lag.join("p"), &loc, "p", fmt, &ps.p)?;
         ff::write_field(&lag.join("origId"), &loc, "origId", fmt, &ps.id)?;
+        if !ps.kappa.is_empty() {
+            ff::write_field(&lag.join("kappa"), &loc, "kappa", fmt, &ps.kappa)?;
+            ff::write_field(&lag.join("kappaV"), &loc, "kappaV", fmt, &ps.kappa_v)?;
+        }
         ff::write_uniform_time(
             &tmp.join("uniform/time"),
             &format!("{name}/uniform"),
@@ -653,6 +693,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     let mut warned = false;
     let loop_start = std::time::Instant::now();
     let mut last_report = (loop_start, step);
+    let mut last_stats = (0u64, 0u64, 0u64);
 
     while t < end - eps_t {
         probes
@@ -702,8 +743,24 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
             } else {
                 0.0
             };
+            let solver = match stepper.solver_stats() {
+                Some(st) => {
+                    // iterations per step since the last write, and this step's errors
+                    let (s0, i0, v0) = last_stats;
+                    let k = (st.steps - s0).max(1) as f64;
+                    last_stats = (st.steps, st.iterations, st.iterations_v);
+                    format!(
+                        "  iter {:.1}+{:.1}  err {:.3}%/{:.3}%",
+                        (st.iterations - i0) as f64 / k,
+                        (st.iterations_v - v0) as f64 / k,
+                        100.0 * st.density_error,
+                        100.0 * st.divergence_error
+                    )
+                }
+                None => String::new(),
+            };
             progress.line(&format!(
-                "Time = {name:<10} step {step:>7}  dt {dt:.3e} s  {sps:8.1} steps/s  {:.3e} particle-steps/s  elapsed {el:.1} s  left ~{left:.0} s",
+                "Time = {name:<10} step {step:>7}  dt {dt:.3e} s{solver}  {sps:8.1} steps/s  {:.3e} particle-steps/s  elapsed {el:.1} s  left ~{left:.0} s",
                 sps * n as f64
             ));
         }
@@ -754,6 +811,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         written: writer.written,
         bytes_per_particle: stepper.memory_bytes() as f64 / n.max(1) as f64,
         wall_crossings: stepper.wall_crossings(),
+        pressure_solver: stepper.solver_stats(),
         restarted,
     })
 }

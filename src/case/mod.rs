@@ -101,8 +101,10 @@ impl Case {
         };
         let columns: Vec<Column> = cols.iter().flatten().copied().collect();
         let column_of: Vec<u32> = block_of.iter().map(|&b| index[b as usize]).collect();
+        // only WCSPH's summation density reads the compression from the positions; an
+        // implicit solver keeps ρ0 and starts from the hydrostatic stiffness κ = p/ρ
         hydrostatic_start::apply(
-            !setup.density.continuity(),
+            !setup.density.continuity() && !setup.pressure_solver.implicit(),
             &mut ps.x,
             &mut ps.rho,
             &mut ps.p,

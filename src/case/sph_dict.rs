@@ -10,7 +10,8 @@ use crate::registry::SOLVER_FAMILIES;
 use crate::solver::boundary::friction::Friction;
 use crate::solver::boundary::Boundary;
 use crate::solver::{
-    boundary, density_diffusion, eos, integrator, pressure_force, surface_tension, viscosity,
+    boundary, density_diffusion, eos, integrator, pressure_force, pressure_solver, surface_tension,
+    viscosity,
 };
 use crate::solver::{MethodContext, Methods};
 
@@ -69,7 +70,29 @@ impl SphSettings {
             boundary: select(d, &boundary::FAMILY, &ctx)?,
             friction: select(d, &boundary::friction::FAMILY, &ctx)?,
             integrator: select(d, &integrator::FAMILY, &ctx)?,
+            pressure_solver: select(d, &pressure_solver::FAMILY, &ctx)?,
         };
+        if methods.pressure_solver.implicit() {
+            // the implicit solver sets the velocities itself and its step is long: a stiff
+            // penalty spring would limit the step, and the explicit update does not apply
+            let clash = if matches!(methods.boundary, Boundary::Penalty { .. }) {
+                Some((boundary::FAMILY.key, "boundary penalty is a stiff spring that would limit the implicit solver's step; use akinci2012, elastic or inelastic with pressureSolver dfsph"))
+            } else if methods.integrator == integrator::Integrator::ExplicitEuler {
+                Some((integrator::FAMILY.key, "pressureSolver dfsph integrates with symplectic Euler (velocity first); use timeIntegration symplecticEuler"))
+            } else {
+                None
+            };
+            if let Some((key, msg)) = clash {
+                return Err(d.subdict_opt(key).unwrap_or(d).error_at(
+                    if d.subdict_opt(key).is_some() {
+                        "type"
+                    } else {
+                        key
+                    },
+                    msg,
+                ));
+            }
+        }
         if matches!(methods.friction, Friction::NoSlip { .. })
             && !matches!(methods.boundary, Boundary::Particles { .. })
         {

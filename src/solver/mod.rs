@@ -18,6 +18,7 @@ pub mod eos;
 pub mod hydrostatic_start;
 pub mod integrator;
 pub mod pressure_force;
+pub mod pressure_solver;
 pub mod surface_tension;
 pub mod time_step;
 pub mod viscosity;
@@ -36,6 +37,7 @@ use density_diffusion::DensityDiffusion;
 use eos::{Eos, EosCoeffs};
 use integrator::Integrator;
 use pressure_force::PressureForce;
+use pressure_solver::{dfsph_bender2017, PressureSolver, SolverStats};
 use rayon::prelude::*;
 use surface_tension::muller2003::ColourSums;
 use surface_tension::SurfaceTension;
@@ -80,10 +82,12 @@ pub struct Methods {
     pub friction: Friction,
     /// Integrator.
     pub integrator: Integrator,
+    /// Pressure solver (WCSPH or an implicit one).
+    pub pressure_solver: PressureSolver,
 }
 
 /// Particles per parallel work item.
-const CHUNK: usize = 256;
+pub(crate) const CHUNK: usize = 256;
 
 /// Numbers per solid in the per-chunk load sums.
 const LOAD_COMPONENTS: usize = 12;
@@ -140,6 +144,8 @@ pub struct Setup {
     pub wall_nu: Real,
     /// Integrator.
     pub integrator: Integrator,
+    /// Pressure solver.
+    pub pressure_solver: PressureSolver,
     /// Solid surfaces.
     pub walls: Walls,
     /// Time-step limits.
@@ -163,6 +169,7 @@ impl Setup {
         max_dt: f64,
     ) -> Self {
         let mass = crate::with_kernel!(methods.kernel, K => lattice_mass(&K::new(h as Real), dx as Real, rho0 as Real));
+        let implicit = methods.pressure_solver.implicit();
         let c = methods.eos.sound_speed();
         let nu = match methods.viscosity {
             Viscosity::Muller2003 { nu } => nu,
@@ -185,19 +192,26 @@ impl Setup {
             g,
             eos: EosCoeffs::new(&methods.eos, rho0),
             sound_speed: c as Real,
-            density: methods.density,
+            // the implicit solvers use summation density
+            density: if implicit {
+                DensityDiffusion::None
+            } else {
+                methods.density
+            },
             pressure_force: methods.pressure_force,
             viscosity: methods.viscosity,
             surface_tension: methods.surface_tension,
             boundary: methods.boundary,
             wall_nu: wall_nu as Real,
             integrator: methods.integrator,
+            pressure_solver: methods.pressure_solver,
             walls,
             limits: StepLimits {
                 max_co,
                 spacing: dx,
                 support: h,
-                sound_speed: c,
+                // an implicit solver's step follows the flow speed, not the sound speed
+                sound_speed: if implicit { 0.0 } else { c },
                 nu: nu.max(wall_nu),
                 wall_stiffness,
                 max_dt,
@@ -277,6 +291,8 @@ pub trait Stepper: Send {
     /// How many times a particle had crossed a solid's surface and was put back (boundary
     /// particles only; a resolved flow has none).
     fn wall_crossings(&self) -> u64;
+    /// Iterations and errors of the implicit pressure solver (`None` for WCSPH).
+    fn solver_stats(&self) -> Option<SolverStats>;
 }
 
 /// Builds the stepper for the case's kernel (dispatched once here).
@@ -312,12 +328,38 @@ pub struct Sph<K: KernelSet> {
     loads: Vec<SolidLoad>,
     /// `p/ρ²` of every particle, from the density pass.
     p_over_rho2: Vec<Real>,
+    /// Buffers of the implicit pressure solver.
+    implicit: dfsph_bender2017::Work,
+    /// What the implicit pressure solver did.
+    stats: SolverStats,
 }
 
 impl<K: KernelSet> Sph<K> {
     /// A system over `particles`.
-    pub fn new(setup: Setup, particles: ParticleSet) -> Self {
+    pub fn new(setup: Setup, mut particles: ParticleSet) -> Self {
         let h = setup.h;
+        if setup.pressure_solver.implicit() {
+            let n = particles.len();
+            if particles.kappa.len() != n {
+                // a fresh start: κ = p/ρ of the initial (hydrostatic) pressure
+                particles.kappa = (0..n)
+                    .map(|i| {
+                        let r = particles.rho[i];
+                        if r > 0.0 {
+                            particles.p[i] / r
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+            }
+            if particles.kappa_v.len() != n {
+                particles.kappa_v = vec![0.0; n];
+            }
+        } else {
+            particles.kappa.clear();
+            particles.kappa_v.clear();
+        }
         let pad = Vec3::repeat(h);
         let grid = CellGrid::new(
             setup.walls.domain.min - pad,
@@ -360,7 +402,77 @@ impl<K: KernelSet> Sph<K> {
             wall_crossings: 0,
             loads: Vec::new(),
             p_over_rho2: Vec::new(),
+            implicit: dfsph_bender2017::Work::default(),
+            stats: SolverStats::default(),
         }
+    }
+
+    /// Summation density, DFSPH factors and lists; the pressure `p = κ ρ` of the last solve.
+    fn density_and_factors(&mut self) {
+        let st = &self.setup;
+        dfsph_bender2017::density_and_factors(
+            &self.k,
+            &self.grid,
+            self.bnd.as_ref(),
+            st.mass,
+            st.rho0,
+            &self.ps.x,
+            &mut self.ps.rho,
+            &mut self.implicit,
+            &mut self.nl,
+            &mut self.bl,
+        );
+        let n = self.ps.len();
+        self.p_over_rho2.resize(n, 0.0);
+        // the pressure of the last step's two solves together: the impulse they applied over Δt
+        let (kappa, kappa_v, rho) = (&self.ps.kappa, &self.ps.kappa_v, &self.ps.rho);
+        self.ps
+            .p
+            .par_iter_mut()
+            .zip(self.p_over_rho2.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (p, pr2))| {
+                let k = kappa[i] + kappa_v[i];
+                *p = k * rho[i];
+                *pr2 = k / rho[i];
+            });
+    }
+
+    /// The implicit solves of a step: divergence-free on the current velocities, then the
+    /// non-pressure accelerations, then constant density on the predicted velocities.
+    fn implicit_velocities(&mut self, cfg: &dfsph_bender2017::Dfsph, dt: Real) {
+        let sys = dfsph_bender2017::System {
+            k: &self.k,
+            nl: &self.nl,
+            x: &self.ps.x,
+            rho: &self.ps.rho,
+            m: self.setup.mass,
+            rho0: self.setup.rho0,
+        };
+        let div = if cfg.divergence {
+            sys.solve_divergence(
+                cfg,
+                dt,
+                &mut self.implicit,
+                &mut self.ps.v,
+                &mut self.ps.kappa_v,
+            )
+        } else {
+            (0, 0.0)
+        };
+        self.ps
+            .v
+            .par_iter_mut()
+            .zip(self.acc.par_iter())
+            .for_each(|(v, a)| *v += a * dt);
+        let dens = sys.solve_density(
+            cfg,
+            dt,
+            &mut self.implicit,
+            &mut self.ps.v,
+            &mut self.ps.kappa,
+        );
+        dfsph_bender2017::record(&mut self.stats, cfg, dens, div);
     }
 
     fn density_and_pressure(&mut self) {
@@ -609,6 +721,9 @@ impl<K: KernelSet> Sph<K> {
         };
         let (g, walls) = (st.g, &st.walls);
         let muller_pressure = st.pressure_force == PressureForce::Muller2003;
+        // an implicit solver applies the pressure itself: here its boundary terms enter the
+        // loads only (with p_b/ρ_b² = 0, the fluid particle's own κ_i/ρ_i on the wall)
+        let explicit_pressure = !st.pressure_solver.implicit();
         let bnd = self.bnd.as_ref();
         let wall_nu = st.wall_nu;
         // loads on the solids: per chunk and solid, [pressure force, viscous force, pressure
@@ -645,11 +760,13 @@ impl<K: KernelSet> Sph<K> {
                         let inv_r = 1.0 / r2.sqrt();
                         let r = r2 * inv_r;
                         let gw = xij * k.grad_scale(r, inv_r);
-                        a_p += if muller_pressure {
-                            pressure_force::muller2003::pair(pi, p[j], rho[j], gw)
-                        } else {
-                            pressure_force::becker2007::pair(pi_rho2, pr2[j], gw)
-                        };
+                        if explicit_pressure {
+                            a_p += if muller_pressure {
+                                pressure_force::muller2003::pair(pi, p[j], rho[j], gw)
+                            } else {
+                                pressure_force::becker2007::pair(pi_rho2, pr2[j], gw)
+                            };
+                        }
                         match visc_kind {
                             1 => a_v += viscosity::muller2003::pair(&vi, &v[j], rho[j], k.lap_w(r)),
                             2 => {
@@ -687,7 +804,8 @@ impl<K: KernelSet> Sph<K> {
                         _ => Vec3::zeros(),
                     };
                     if let Some(b) = bnd {
-                        let (mut a_b, mut a_w) = (Vec3::zeros(), Vec3::zeros());
+                        let (mut a_b, mut a_w, mut a_h) =
+                            (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
                         for &j in bl.of(i) {
                             let j = j as usize;
                             let xib = xi - b.x[j];
@@ -698,7 +816,17 @@ impl<K: KernelSet> Sph<K> {
                             let inv_r = 1.0 / r2.sqrt();
                             let r = r2 * inv_r;
                             let gw = xib * k.grad_scale(r, inv_r);
-                            let fp = gw * (b.psi[j] * (pi_rho2 + b.p_over_rho2[j]));
+                            let fp = if explicit_pressure {
+                                gw * (b.psi[j] * (pi_rho2 + b.p_over_rho2[j]))
+                            } else {
+                                // the implicit solver's wall pressure: the particle's own,
+                                // carried hydrostatically to the sample (Adami et al. 2012,
+                                // eq. 27, with one fluid particle), κ_b = κ_i − g·x_ib; the
+                                // κ_i part is the solver's, the rest acts here
+                                let h = b.psi[j] * g.dot(&xib);
+                                a_h += gw * h;
+                                gw * (b.psi[j] * 2.0 * pi_rho2 - h / rhoi)
+                            };
                             a_b += fp;
                             let mut fv = Vec3::zeros();
                             if wall_nu > 0.0 {
@@ -721,7 +849,11 @@ impl<K: KernelSet> Sph<K> {
                                 }
                             }
                         }
-                        a -= a_b;
+                        if explicit_pressure {
+                            a -= a_b;
+                        } else {
+                            a += a_h / rhoi;
+                        }
                         if wall_nu > 0.0 {
                             a += a_w * (wall_nu / rhoi);
                         }
@@ -744,6 +876,15 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.grid.sort(&self.ps.x, &mut self.perm);
         self.ps.permute(&self.perm, &mut self.scratch);
         self.acc.resize(self.ps.len(), Vec3::zeros());
+        if self.setup.pressure_solver.implicit() {
+            self.density_and_factors();
+            if let Some(b) = self.bnd.as_mut() {
+                b.mark_active(&self.bl);
+            }
+            self.forces();
+            self.reduce_loads();
+            return;
+        }
         self.density_and_pressure();
         if let Some(b) = self.bnd.as_mut() {
             let ps = &self.ps;
@@ -789,8 +930,13 @@ impl<K: KernelSet> Stepper for Sph<K> {
             _ => None,
         };
         let integrator = st.integrator;
-        let walls = &st.walls;
         let backstop = matches!(st.boundary, Boundary::Particles { .. });
+        let implicit = st.pressure_solver.implicit();
+        if let PressureSolver::Dfsph(cfg) = st.pressure_solver {
+            self.implicit_velocities(&cfg, dt);
+        }
+        let st = &self.setup;
+        let walls = &st.walls;
         let caught: u64 = self
             .ps
             .x
@@ -798,7 +944,12 @@ impl<K: KernelSet> Stepper for Sph<K> {
             .zip(self.ps.v.par_iter_mut())
             .zip(self.acc.par_iter())
             .map(|((x, v), a)| {
-                integrator.update(x, v, a, dt);
+                if implicit {
+                    // the solver has set v^{n+1}; symplectic Euler
+                    *x += *v * dt;
+                } else {
+                    integrator.update(x, v, a, dt);
+                }
                 if let Some(e) = restitution {
                     boundary::reflection::reflect(walls, e, x, v);
                 }
@@ -914,5 +1065,10 @@ impl<K: KernelSet> Stepper for Sph<K> {
             + self.bnd.as_ref().map_or(0, |b| b.memory_bytes())
             + self.nl.memory_bytes()
             + self.bl.memory_bytes()
+            + self.implicit.memory_bytes()
+    }
+
+    fn solver_stats(&self) -> Option<SolverStats> {
+        self.setup.pressure_solver.implicit().then_some(self.stats)
     }
 }

@@ -1,0 +1,520 @@
+//! Divergence-free SPH (DFSPH) of J. Bender & D. Koschier (2015), "Divergence-free smoothed
+//! particle hydrodynamics", Proc. ACM SIGGRAPH/Eurographics Symposium on Computer Animation,
+//! 147–155 (Algorithms 1–3), and (2017), "Divergence-Free SPH for Incompressible and Viscous
+//! Fluids", IEEE TVCG 23(3), 1193–1206 (sec. 4, the κ/ρ form and the warm start). Boundaries:
+//! the static boundary particles of Akinci et al. (2012), with volumes `ψ_b/ρ0`.
+//!
+//! Two implicit solvers correct the velocities so that the fluid stays incompressible:
+//!
+//! * the **divergence-free solver**, at the start of the step: `Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij
+//!   + Σ_b ψ_b v_i·∇W_ib` with the current velocities is driven to zero by the stiffness
+//!   `κ^v_i = (Dρ_i/Dt)/Δt · α_i` (2015, Algorithm 3);
+//! * the **constant-density solver**, after the non-pressure forces gave `v* = v + Δt a`: the
+//!   predicted density `ρ*_i = ρ_i + Δt Dρ_i/Dt(v*)` is driven to ρ0 by
+//!   `κ_i = (ρ*_i − ρ0)/Δt² · α_i` (2015, Algorithm 2);
+//!
+//! both through the velocity change `Δv_i = −Δt [Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + Σ_b ψ_b
+//! (κ_i/ρ_i + κ_b/ρ_i) ∇W_ib]` (the κ/ρ form of 2017, sec. 4). The factor
+//! `α_i = ρ_i / ((G_i + G^b_i)·G_i + Σ_j |m ∇W_ij|²)`, with `G_i = Σ_j m ∇W_ij + Σ_b ψ_b ∇W_ib` and
+//! `G^b_i` its boundary part (0 where the denominator vanishes), depends on the positions only and
+//! is computed with the density. Each iteration is one Jacobi sweep: every particle's stiffness
+//! from the current velocities, then every velocity from the stiffnesses; the pressure is
+//! `p_i = ρ_i (κ_i + κ^v_i)`, the impulse both solvers applied over the step (the pressure
+//! acceleration `−Σ m (κ_i/ρ_i + κ_j/ρ_j)∇W` is WCSPH's `−Σ m (p_i/ρ_i² + p_j/ρ_j²)∇W`).
+//!
+//! Choices beyond the papers, each measured on `cases/hydrostaticColumn` (1 936 particles,
+//! 0.3 s):
+//!
+//! * **Wall pressure.** The wall sample carries the fluid particle's own stiffness moved
+//!   hydrostatically to the sample, `κ_b = κ_i + g·(x_b − x_i)` (Adami, Hu & Adams 2012, eq. 27,
+//!   with one fluid particle): the `κ_i` part is implicit (the `G^b` term of α), the `g` part is
+//!   a known acceleration added to the non-pressure forces. With Akinci's one-sided term alone
+//!   (`κ_b = 0`, SPlisHSPlasH's choice) the near-wall particles carry twice the pressure: probe
+//!   means 0.5 Δx off the floor +34 %, in a corner +157 %; with the mirror and the hydrostatic
+//!   part, within 3 %.
+//! * **Warm start** (SPlisHSPlasH's rule): half the last step's summed stiffness is applied
+//!   first, to the particles that the current velocities compress only; the iterations then add
+//!   non-negative increments (`ρ*` clamped at ρ0, `Dρ/Dt` at 0). The full sum with increments of
+//!   either sign (a projected Jacobi iteration) is more accurate while it lasts but diverges
+//!   within 6 steps at relaxation 1 (0.85 too); without the half and the restriction a
+//!   stiffness no longer needed is applied step after step and pumps the fluid apart.
+//! * The divergence-free solver leaves particles with fewer than 20 fluid and boundary
+//!   neighbours alone (as SPlisHSPlasH does), where `Dρ/Dt` of a splash is not a compression.
+//!
+//! Both convergence tests are averages over all particles of the compression,
+//! `mean(max(ρ*_i − ρ0, 0))/ρ0 ≤ maxError` and `Δt · mean(max(Dρ_i/Dt, 0))/ρ0 ≤ maxErrorV`, the
+//! measures of SPlisHSPlasH's `maxError` and `maxErrorV`. Per-particle sums are gathered in
+//! neighbour-list order and the averages summed per chunk in chunk order, so the result does not
+//! depend on the number of threads.
+//!
+//! Limitation: an average tolerance lets the pressure of one step differ much from the next.
+//! In the resting column the particles keep moving at |v|rms ≈ 0.05–0.15 m/s after 0.1 s
+//! (WCSPH: 0.026 m/s at 0.3 s; SPlisHSPlasH 2.19 DFSPH with volume maps in the same column:
+//! 0.1 m/s), and a probe's pressure from one step to the next scatters by about its mean; the
+//! time means are within 3 % of ρgd.
+
+use super::{PressureSolver, SolverStats};
+use crate::kernel::KernelSet;
+use crate::math::{Real, Vec3};
+use crate::neighbors::{CellGrid, NeighborLists};
+use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
+use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
+use crate::solver::{MethodContext, CHUNK};
+use rayon::prelude::*;
+
+/// Registry entry `dfsph`.
+pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
+    method: Method {
+        name: "dfsph",
+        summary: "divergence-free SPH: implicit constant-density and divergence-free solvers, CFL step on the flow speed",
+        citation: "Bender & Koschier 2015, Algorithms 1–3; Bender & Koschier 2017, sec. 4",
+        params: &[
+            param("maxError", "%", Value(0.05), Range::Positive, "average density error of the constant-density solver, per cent of ρ0"),
+            param("maxErrorV", "%", Value(0.1), Range::Positive, "average divergence error Δt·Dρ/Dt of the divergence-free solver, per cent of ρ0"),
+            param("minIterations", "-", Value(2.0), Range::Count, "least iterations of the constant-density solver"),
+            param("maxIterations", "-", Value(100.0), Range::Count, "most iterations of the constant-density solver"),
+            param("maxIterationsV", "-", Value(100.0), Range::Count, "most iterations of the divergence-free solver"),
+            param("divergenceSolver", "bool", Value(1.0), Range::Any, "run the divergence-free solver (yes/no)"),
+            param("warmStart", "bool", Value(1.0), Range::Any, "start both solvers from the last step's stiffness (yes/no)"),
+        ],
+    },
+    build: |p, _| {
+        let min = p.get_or("minIterations", 2.0) as u32;
+        let max = p.get_or("maxIterations", 100.0) as u32;
+        if min > max {
+            return Err(ParamError {
+                key: "minIterations",
+                message: format!("minIterations ({min}) must not exceed maxIterations ({max})"),
+            });
+        }
+        Ok(PressureSolver::Dfsph(Dfsph {
+            max_error: p.get_or("maxError", 0.05) * 0.01,
+            max_error_v: p.get_or("maxErrorV", 0.1) * 0.01,
+            min_iterations: min,
+            max_iterations: max,
+            max_iterations_v: p.get_or("maxIterationsV", 100.0) as u32,
+            divergence: p.flag("divergenceSolver"),
+            warm_start: p.flag("warmStart"),
+        }))
+    },
+};
+
+/// DFSPH's parameters, as chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dfsph {
+    /// Tolerance of the average density error, a fraction of ρ0.
+    pub max_error: f64,
+    /// Tolerance of the average `Δt Dρ/Dt`, a fraction of ρ0.
+    pub max_error_v: f64,
+    /// Least iterations of the constant-density solver.
+    pub min_iterations: u32,
+    /// Most iterations of the constant-density solver.
+    pub max_iterations: u32,
+    /// Most iterations of the divergence-free solver.
+    pub max_iterations_v: u32,
+    /// Run the divergence-free solver.
+    pub divergence: bool,
+    /// Warm start from the last step's stiffness.
+    pub warm_start: bool,
+}
+
+/// Neighbours below which the divergence-free solver leaves a particle alone (3-D).
+const MIN_NEIGHBOURS_V: usize = 20;
+
+/// Per-particle buffers of the solvers (grown once, reused every step).
+#[derive(Debug, Default)]
+pub struct Work {
+    /// α_i [m⁵/kg].
+    pub alpha: Vec<Real>,
+    /// `Σ_j m ∇W_ij + Σ_b ψ_b ∇W_ib` [kg/m⁴].
+    pub gsum: Vec<Vec3>,
+    /// The boundary part `Σ_b ψ_b ∇W_ib` [kg/m⁴].
+    pub gb: Vec<Vec3>,
+    /// Fluid plus boundary neighbours of each particle.
+    count: Vec<u16>,
+    /// The iteration's stiffness increment over the density, `Δκ_i/ρ_i`.
+    q: Vec<Real>,
+    /// Per-chunk error sums.
+    parts: Vec<f64>,
+}
+
+impl Work {
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        (self.alpha.capacity() + self.q.capacity()) * 4
+            + (self.gsum.capacity() + self.gb.capacity()) * 12
+            + self.count.capacity() * 2
+            + self.parts.capacity() * 8
+    }
+}
+
+/// Summation density `ρ_i = Σ_j m W_ij + Σ_b ψ_b W_ib`, the gradient sums and the factors α_i
+/// of every particle, and the fluid and boundary neighbour lists, in one pass over the grid.
+#[allow(clippy::too_many_arguments)]
+pub fn density_and_factors<K: KernelSet>(
+    k: &K,
+    grid: &CellGrid,
+    bnd: Option<&BoundaryParticles>,
+    m: Real,
+    rho0: Real,
+    x: &[Vec3],
+    rho: &mut [Real],
+    work: &mut Work,
+    nl: &mut NeighborLists,
+    bl: &mut NeighborLists,
+) {
+    let n = x.len();
+    let h = k.support();
+    work.alpha.resize(n, 0.0);
+    work.gsum.resize(n, Vec3::zeros());
+    work.gb.resize(n, Vec3::zeros());
+    work.count.resize(n, 0);
+    nl.prepare(n, CHUNK);
+    bl.prepare(n, CHUNK);
+    // SPlisHSPlasH's threshold 1e-5 on the denominator in volumes (m/ρ0), here in masses
+    let eps = 1e-5 * rho0 * rho0;
+    rho.par_chunks_mut(CHUNK)
+        .zip(work.alpha.par_chunks_mut(CHUNK))
+        .zip(
+            work.gsum
+                .par_chunks_mut(CHUNK)
+                .zip(work.gb.par_chunks_mut(CHUNK)),
+        )
+        .zip(work.count.par_chunks_mut(CHUNK))
+        .zip(nl.chunks.par_iter_mut().zip(bl.chunks.par_iter_mut()))
+        .enumerate()
+        .for_each(|(c, ((((rho, alpha), (gs, gbs)), count), (nl, bl)))| {
+            nl.clear();
+            bl.clear();
+            for l in 0..rho.len() {
+                let i = c * CHUNK + l;
+                let xi = x[i];
+                let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
+                grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
+                    s += k.w(r2);
+                    if j == i {
+                        return;
+                    }
+                    nl.idx.push(j as u32);
+                    if r2 <= 1e-24 {
+                        return;
+                    }
+                    let inv_r = 1.0 / r2.sqrt();
+                    let gw = xij * (m * k.grad_scale(r2 * inv_r, inv_r));
+                    g += gw;
+                    g2 += gw.norm_squared();
+                });
+                nl.end_particle();
+                let mut r = m * s;
+                let mut gb = Vec3::zeros();
+                if let Some(b) = bnd {
+                    b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                        r += b.psi[j] * k.w(r2);
+                        bl.idx.push(j as u32);
+                        if r2 <= 1e-24 {
+                            return;
+                        }
+                        let inv_r = 1.0 / r2.sqrt();
+                        gb += xib * (b.psi[j] * k.grad_scale(r2 * inv_r, inv_r));
+                    });
+                }
+                bl.end_particle();
+                // the pressure acts on the walls with the mirrored κ_b = κ_i: twice the boundary
+                // gradient in the velocity change, once in the density change
+                let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
+                rho[l] = r;
+                alpha[l] = if d > eps { r / d } else { 0.0 };
+                gs[l] = g + gb;
+                gbs[l] = gb;
+                count[l] = (nl.of(l).len() + bl.of(l).len()).min(u16::MAX as usize) as u16;
+            }
+        });
+}
+
+/// The velocity divergence term of every particle, `d_i = v_i·G_i − m Σ_j v_j·∇W_ij`
+/// (= `Σ_j m (v_i − v_j)·∇W_ij + Σ_b ψ_b v_i·∇W_ib`, `G_i` the gradient sum), turned by
+/// `stiffness(i, d_i)` into `(Δκ_i/ρ_i, error_i)`; returns the error sum (chunk order).
+#[allow(clippy::too_many_arguments)]
+fn sweep_stiffness<K: KernelSet>(
+    k: &K,
+    nl: &NeighborLists,
+    x: &[Vec3],
+    v: &[Vec3],
+    gsum: &[Vec3],
+    m: Real,
+    q: &mut [Real],
+    parts: &mut Vec<f64>,
+    stiffness: impl Fn(usize, Real) -> (Real, Real) + Sync,
+) -> f64 {
+    parts.clear();
+    parts.resize(q.len().div_ceil(CHUNK), 0.0);
+    q.par_chunks_mut(CHUNK)
+        .zip(parts.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, (q, part))| {
+            let lists = &nl.chunks[c];
+            let mut err = 0.0f64;
+            for l in 0..q.len() {
+                let i = c * CHUNK + l;
+                let xi = x[i];
+                let mut s: Real = 0.0;
+                for &j in lists.of(l) {
+                    let j = j as usize;
+                    let xij = xi - x[j];
+                    let r2 = xij.norm_squared();
+                    if r2 <= 1e-24 {
+                        continue;
+                    }
+                    let inv_r = 1.0 / r2.sqrt();
+                    s += v[j].dot(&xij) * k.grad_scale(r2 * inv_r, inv_r);
+                }
+                let d = v[i].dot(&gsum[i]) - m * s;
+                let (qi, e) = stiffness(i, d);
+                q[l] = qi;
+                err += e as f64;
+            }
+            *part = err;
+        });
+    parts.iter().sum()
+}
+
+/// Applies the stiffness increments: `v_i −= scale (q_i G_i + m Σ_j q_j ∇W_ij)` with
+/// `q = Δκ/ρ`, and adds `kappa_scale · q_i ρ_i` to the particle's summed stiffness `kappa`.
+#[allow(clippy::too_many_arguments)]
+fn sweep_velocities<K: KernelSet>(
+    k: &K,
+    nl: &NeighborLists,
+    x: &[Vec3],
+    rho: &[Real],
+    (gsum, gb): (&[Vec3], &[Vec3]),
+    q: &[Real],
+    m: Real,
+    (scale, kappa_scale): (Real, Real),
+    v: &mut [Vec3],
+    kappa: &mut [Real],
+) {
+    v.par_chunks_mut(CHUNK)
+        .zip(kappa.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(c, (v, kappa))| {
+            let lists = &nl.chunks[c];
+            for l in 0..v.len() {
+                let i = c * CHUNK + l;
+                let xi = x[i];
+                let mut s = Vec3::zeros();
+                for &j in lists.of(l) {
+                    let j = j as usize;
+                    let xij = xi - x[j];
+                    let r2 = xij.norm_squared();
+                    if r2 <= 1e-24 {
+                        continue;
+                    }
+                    let inv_r = 1.0 / r2.sqrt();
+                    s += xij * (q[j] * k.grad_scale(r2 * inv_r, inv_r));
+                }
+                v[l] -= ((gsum[i] + gb[i]) * q[i] + s * m) * scale;
+                kappa[l] += q[i] * rho[i] * kappa_scale;
+            }
+        });
+}
+
+/// The particle state and neighbourhood both solvers work on.
+pub struct System<'a, K: KernelSet> {
+    /// Kernel set.
+    pub k: &'a K,
+    /// Fluid neighbour lists.
+    pub nl: &'a NeighborLists,
+    /// Positions [m].
+    pub x: &'a [Vec3],
+    /// Densities [kg/m³].
+    pub rho: &'a [Real],
+    /// Particle mass [kg].
+    pub m: Real,
+    /// ρ0 [kg/m³].
+    pub rho0: Real,
+}
+
+impl<K: KernelSet> System<'_, K> {
+    /// Warm start (the rule of SPlisHSPlasH's DFSPH): half the summed stiffness of the last
+    /// step is applied first, and only to particles that the current velocities compress
+    /// (`compressing(i, d_i)`); `kappa` then holds what was applied. Without the restriction
+    /// and the half, a stiffness that is no longer needed would be applied step after step
+    /// (the increments are never negative) and pump the fluid apart.
+    fn warm_start(
+        &self,
+        on: bool,
+        work: &mut Work,
+        scale: (Real, Real),
+        v: &mut [Vec3],
+        kappa: &mut [Real],
+        compressing: impl Fn(usize, Real) -> bool + Sync,
+    ) {
+        work.q.resize(v.len(), 0.0);
+        if !on {
+            kappa.iter_mut().for_each(|k| *k = 0.0);
+            return;
+        }
+        let rho = self.rho;
+        let kap = &*kappa;
+        sweep_stiffness(
+            self.k,
+            self.nl,
+            self.x,
+            v,
+            &work.gsum,
+            self.m,
+            &mut work.q,
+            &mut work.parts,
+            |i, d| {
+                let q = if compressing(i, d) {
+                    0.5 * kap[i].max(0.0) / (rho[i] * scale.1)
+                } else {
+                    0.0
+                };
+                (q, 0.0)
+            },
+        );
+        kappa.iter_mut().for_each(|k| *k = 0.0);
+        sweep_velocities(
+            self.k,
+            self.nl,
+            self.x,
+            rho,
+            (&work.gsum, &work.gb),
+            &work.q,
+            self.m,
+            scale,
+            v,
+            kappa,
+        );
+    }
+
+    /// The constant-density solver for step `dt` on the predicted velocities `v`; `kappa` is
+    /// the summed stiffness κ [m²/s²] (in: the last step's, out: this step's). Returns the
+    /// iterations and the final average density error (fraction of ρ0).
+    pub fn solve_density(
+        &self,
+        cfg: &Dfsph,
+        dt: Real,
+        work: &mut Work,
+        v: &mut [Vec3],
+        kappa: &mut [Real],
+    ) -> (u32, f64) {
+        let n = self.x.len();
+        let (rho, rho0) = (self.rho, self.rho0);
+        self.warm_start(cfg.warm_start, work, (dt, 1.0), v, kappa, |i, d| {
+            rho[i] + dt * d > rho0
+        });
+        let inv_dt2 = 1.0 / (dt * dt);
+        let norm = 1.0 / (n.max(1) as f64 * rho0 as f64);
+        let mut it = 0;
+        loop {
+            let alpha = &work.alpha;
+            let err = norm
+                * sweep_stiffness(
+                    self.k,
+                    self.nl,
+                    self.x,
+                    v,
+                    &work.gsum,
+                    self.m,
+                    &mut work.q,
+                    &mut work.parts,
+                    |i, d| {
+                        // ρ* clamped at ρ0: an expanded particle (a free surface) is not pulled
+                        let e = (rho[i] + dt * d - rho0).max(0.0);
+                        (e * inv_dt2 * alpha[i] / rho[i], e)
+                    },
+                );
+            if (err <= cfg.max_error && it >= cfg.min_iterations) || it >= cfg.max_iterations {
+                return (it, err);
+            }
+            sweep_velocities(
+                self.k,
+                self.nl,
+                self.x,
+                rho,
+                (&work.gsum, &work.gb),
+                &work.q,
+                self.m,
+                (dt, 1.0),
+                v,
+                kappa,
+            );
+            it += 1;
+        }
+    }
+
+    /// The divergence-free solver for step `dt` on the velocities `v`; `kappa_v` is the summed
+    /// κ^v [m²/s²] of the last step (in) and this step (out). Returns the iterations and
+    /// the final average `Δt Dρ/Dt` (fraction of ρ0).
+    pub fn solve_divergence(
+        &self,
+        cfg: &Dfsph,
+        dt: Real,
+        work: &mut Work,
+        v: &mut [Vec3],
+        kappa_v: &mut [Real],
+    ) -> (u32, f64) {
+        let n = self.x.len();
+        let rho = self.rho;
+        let count = std::mem::take(&mut work.count);
+        let counted = |i: usize| count[i] as usize >= MIN_NEIGHBOURS_V;
+        // κ^v is kept as a pressure over density, `Δt κ^v / Δt`, so that `p = ρ (κ + κ^v)`
+        let to_kappa = 1.0 / dt;
+        self.warm_start(cfg.warm_start, work, (1.0, to_kappa), v, kappa_v, |i, d| {
+            counted(i) && d > 0.0
+        });
+        let norm = dt as f64 / (n.max(1) as f64 * self.rho0 as f64);
+        let mut it = 0;
+        let result = loop {
+            let alpha = &work.alpha;
+            let err = norm
+                * sweep_stiffness(
+                    self.k,
+                    self.nl,
+                    self.x,
+                    v,
+                    &work.gsum,
+                    self.m,
+                    &mut work.q,
+                    &mut work.parts,
+                    |i, d| {
+                        // only compression is corrected, and not in a splash
+                        let e = if counted(i) { d.max(0.0) } else { 0.0 };
+                        (e * alpha[i] / rho[i], e)
+                    },
+                );
+            if (err <= cfg.max_error_v && it >= 1) || it >= cfg.max_iterations_v {
+                break (it, err);
+            }
+            sweep_velocities(
+                self.k,
+                self.nl,
+                self.x,
+                rho,
+                (&work.gsum, &work.gb),
+                &work.q,
+                self.m,
+                (1.0, to_kappa),
+                v,
+                kappa_v,
+            );
+            it += 1;
+        };
+        work.count = count;
+        result
+    }
+}
+
+/// Records one step's solves in the run's statistics.
+pub fn record(stats: &mut SolverStats, cfg: &Dfsph, density: (u32, f64), divergence: (u32, f64)) {
+    stats.steps += 1;
+    stats.iterations += density.0 as u64;
+    stats.iterations_v += divergence.0 as u64;
+    stats.density_error = density.1;
+    stats.divergence_error = divergence.1;
+    if density.1 > cfg.max_error {
+        stats.unconverged += 1;
+    }
+}

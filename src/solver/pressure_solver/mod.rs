@@ -1,0 +1,68 @@
+//! How the pressure is found: the `pressureSolver` family of `system/sphDict`.
+//!
+//! * `wcsph` (the default): weakly compressible SPH. The pressure follows explicitly from the
+//!   density through the `equationOfState`, `p_i = EOS(ρ_i)` (Monaghan 1994; Becker & Teschner
+//!   2007), and enters the `pressureForce`. The step is limited by the speed of sound.
+//! * `dfsph` ([`dfsph_bender2017`]): divergence-free SPH, an implicit solver that iterates the
+//!   pressure until the density error and the velocity divergence are below tolerances. The
+//!   step is limited by the flow speed only, about 10× longer than WCSPH's at the same spacing.
+//!   It uses summation density; `equationOfState`, `densityDiffusion` and `pressureForce` are
+//!   WCSPH's and are not used (the equation of state's speed of sound still scales the
+//!   `artificial` viscosity).
+
+pub mod dfsph_bender2017;
+
+use super::MethodContext;
+use crate::registry::{Entry, Family, Method};
+pub use dfsph_bender2017::Dfsph;
+
+/// The `pressureSolver` family: one line per method.
+pub static FAMILY: Family<PressureSolver, MethodContext> = Family {
+    key: "pressureSolver",
+    default: "wcsph",
+    entries: &[WCSPH, dfsph_bender2017::ENTRY],
+};
+
+const WCSPH: Entry<PressureSolver, MethodContext> = Entry {
+    method: Method {
+        name: "wcsph",
+        summary: "weakly compressible: p = EOS(ρ) explicitly, acoustic CFL step",
+        citation: "Monaghan 1994; Becker & Teschner 2007",
+        params: &[],
+    },
+    build: |_, _| Ok(PressureSolver::Wcsph),
+};
+
+/// Pressure solver, as chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PressureSolver {
+    /// Explicit pressure from the equation of state.
+    Wcsph,
+    /// Divergence-free SPH with its tolerances.
+    Dfsph(Dfsph),
+}
+
+impl PressureSolver {
+    /// `true` for the implicit solvers (their step is not limited by a speed of sound).
+    pub fn implicit(&self) -> bool {
+        !matches!(self, PressureSolver::Wcsph)
+    }
+}
+
+/// What the implicit solver did over a run: totals since the start (or restart) of the run,
+/// and the last step's final errors.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolverStats {
+    /// Steps solved.
+    pub steps: u64,
+    /// Iterations of the constant-density solver, summed over the steps.
+    pub iterations: u64,
+    /// Iterations of the divergence-free solver, summed over the steps.
+    pub iterations_v: u64,
+    /// Average density error of the last step, a fraction of ρ0.
+    pub density_error: f64,
+    /// Average `Δt Dρ/Dt` of the last step, a fraction of ρ0.
+    pub divergence_error: f64,
+    /// Steps whose constant-density solve stopped at `maxIterations` above the tolerance.
+    pub unconverged: u64,
+}
