@@ -2,7 +2,7 @@
 //!
 //! - The pair forces are antisymmetric: with gravity off and no wall nearby, the total
 //!   momentum change Σ m a vanishes to rounding (|Σ m a| / Σ |m a| < 1e-7 in f32).
-//! - One and two threads give bit-identical states after a few steps.
+//! - One and two threads give bit-identical states after a few steps, with WCSPH and DFSPH.
 
 mod common;
 use common::*;
@@ -70,32 +70,50 @@ fn pair_forces_conserve_momentum() {
 
 #[test]
 fn one_and_two_threads_give_identical_states() {
-    let run = |threads: usize| {
-        let (_tmp, dir) = copy_case("damBreak");
-        let cd = dir.join("system/controlDict");
-        set_entry(&cd, "endTime", "0.004");
-        set_entry(&cd, "writeInterval", "0.004");
-        set_entry(&cd, "functions", "{}");
-        set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.012");
-        let opts = sphwater::app::SolveOptions {
-            threads: Some(threads),
-            quiet: true,
+    // WCSPH over 0.004 s (~40 steps); DFSPH over 0.03 s (~30 steps of its iterations, whose
+    // error averages are summed per chunk in chunk order)
+    for (solver, end) in [("wcsph", "0.004"), ("dfsph", "0.03")] {
+        let run = |threads: usize| {
+            let (_tmp, dir) = copy_case("damBreak");
+            let cd = dir.join("system/controlDict");
+            set_entry(&cd, "endTime", end);
+            set_entry(&cd, "writeInterval", end);
+            set_entry(&cd, "functions", "{}");
+            let sd = dir.join("system/sphDict");
+            set_entry(&sd, "particleSpacing", "0.012");
+            set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+            let opts = sphwater::app::SolveOptions {
+                threads: Some(threads),
+                quiet: true,
+            };
+            let sum = sphwater::app::run_solve(&dir, &opts).expect("solve");
+            let lag = dir.join(end).join("lagrangian/water");
+            let bytes = |f: &str| std::fs::read(lag.join(f)).unwrap_or_default();
+            let iterations = sum.pressure_solver.map(|s| (s.iterations, s.iterations_v));
+            (
+                sum.steps,
+                [bytes("positions"), bytes("U"), bytes("p"), bytes("kappa")],
+                iterations,
+            )
         };
-        let sum = sphwater::app::run_solve(&dir, &opts).expect("solve");
-        let bytes = |f: &str| std::fs::read(dir.join("0.004/lagrangian/water").join(f)).unwrap();
-        (sum.steps, bytes("positions"), bytes("U"), bytes("p"))
-    };
-    let one = run(1);
-    let two = run(2);
-    println!(
-        "steps: 1 thread {}, 2 threads {}; positions {} bytes",
-        one.0,
-        two.0,
-        one.1.len()
-    );
-    assert!(one.0 > 10);
-    assert_eq!(one.0, two.0);
-    assert!(one.1 == two.1, "positions differ between 1 and 2 threads");
-    assert!(one.2 == two.2, "velocities differ between 1 and 2 threads");
-    assert!(one.3 == two.3, "pressures differ between 1 and 2 threads");
+        let one = run(1);
+        let two = run(2);
+        println!(
+            "{solver}: steps 1 thread {}, 2 threads {}; solver iterations {:?} / {:?}; positions {} bytes",
+            one.0,
+            two.0,
+            one.2,
+            two.2,
+            one.1[0].len()
+        );
+        assert!(one.0 > 10);
+        assert_eq!(one.0, two.0);
+        assert_eq!(one.2, two.2, "{solver}: iteration counts differ");
+        for (k, f) in ["positions", "U", "p", "kappa"].iter().enumerate() {
+            assert!(
+                one.1[k] == two.1[k],
+                "{solver}: {f} differs between 1 and 2 threads"
+            );
+        }
+    }
 }

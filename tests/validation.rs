@@ -7,6 +7,11 @@
 //!    and the block's faces included, the time mean of the pressure over the run is `ρ |g| d`
 //!    within 2 % of `ρ |g| d` (`d` the depth below the initial free surface y = 0.2 m), and its
 //!    standard deviation over the first 0.1 s and over 0.8–1 s is below 10 % of `ρ |g| d`.
+//! 1b. `hydrostaticColumn` with `pressureSolver dfsph`: the time mean of every probe over the
+//!    run within 2 % of `ρ |g| d`, every step's density solve within its tolerance, Archimedes
+//!    on the block within 3 % and the total load the weight within 1 %. DFSPH's pressure of one
+//!    step scatters by about its mean (the solver's tolerance is an average): the standard
+//!    deviations are printed, not held to WCSPH's 10 %.
 //! 2. `damBreakMartinMoyce`: the surge front `Z = x/a` against Martin & Moyce (1952) Table 2
 //!    at `T = t sqrt(2g/a)`; the RMS of `Z_sim − Z_exp` over the 15 measured points is printed
 //!    and must stay under the tolerance stated below, and after the best constant shift of the
@@ -31,6 +36,54 @@ fn positions(folder: &Path) -> Vec<[f64; 3]> {
         .iter()
         .map(|p| [p.x as f64, p.y as f64, p.z as f64])
         .collect()
+}
+
+/// The probes' locations and rows `[t, p_1, …]` of `postProcessing/probes/0/p`.
+fn probe_table(dir: &Path) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(dir.join("postProcessing/probes/0/p")).unwrap();
+    let probes: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| l.starts_with("# Probe ") && l.contains('('))
+        .map(|l| {
+            l.split(['(', ')'])
+                .nth(1)
+                .unwrap()
+                .split_whitespace()
+                .map(|t| t.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+        .collect();
+    (probes, rows)
+}
+
+/// Mean and standard deviation of column `k` of `rows` over `t0 ≤ t ≤ t1`.
+fn window_stats(rows: &[Vec<f64>], k: usize, t0: f64, t1: f64) -> (f64, f64) {
+    let v: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[0] >= t0 && r[0] <= t1)
+        .map(|r| r[k + 1])
+        .collect();
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = (v.iter().map(|p| (p - m) * (p - m)).sum::<f64>() / v.len() as f64).sqrt();
+    (m, sd)
+}
+
+/// Time mean of F_y of the `forces` function object `name`.
+fn mean_fy(dir: &Path, name: &str) -> f64 {
+    let text =
+        std::fs::read_to_string(dir.join("postProcessing").join(name).join("0/force.dat")).unwrap();
+    let v: Vec<f64> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert!(v.len() > 500, "{name}: {} rows", v.len());
+    v.iter().sum::<f64>() / v.len() as f64
 }
 
 #[test]
@@ -68,35 +121,9 @@ fn hydrostatic_column_pressure_is_rho_g_depth() {
 
     let (_, x) = latest_positions(&dir);
     let top = x.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + 0.005;
-    let text = std::fs::read_to_string(dir.join("postProcessing/probes/0/p")).unwrap();
-    let probes: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| l.starts_with("# Probe ") && l.contains('('))
-        .map(|l| {
-            l.split(['(', ')'])
-                .nth(1)
-                .unwrap()
-                .split_whitespace()
-                .map(|t| t.parse().unwrap())
-                .collect()
-        })
-        .collect();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-        .collect();
+    let (probes, rows) = probe_table(&dir);
     assert!(rows.len() > 1000, "probe rows: {}", rows.len());
-    let stats = |k: usize, t0: f64, t1: f64| {
-        let v: Vec<f64> = rows
-            .iter()
-            .filter(|r| r[0] >= t0 && r[0] <= t1)
-            .map(|r| r[k + 1])
-            .collect();
-        let m = v.iter().sum::<f64>() / v.len() as f64;
-        let sd = (v.iter().map(|p| (p - m) * (p - m)).sum::<f64>() / v.len() as f64).sqrt();
-        (m, sd)
-    };
+    let stats = |k: usize, t0: f64, t1: f64| window_stats(&rows, k, t0, t1);
     println!("top of the particles at t = 1 s: y = {top:.4} m (initial 0.2 m)");
     println!(
         "{:>22} {:>8} {:>10} {:>10} {:>9} {:>10} {:>10}",
@@ -129,18 +156,7 @@ fn hydrostatic_column_pressure_is_rho_g_depth() {
     // loads (forces function objects): Archimedes on the submerged block, and the walls
     // carrying the water's weight plus the block's reaction; the total on block + walls is
     // the weight alone (time means over the run)
-    let mean_fy = |name: &str| {
-        let text =
-            std::fs::read_to_string(dir.join("postProcessing").join(name).join("0/force.dat"))
-                .unwrap();
-        let v: Vec<f64> = text
-            .lines()
-            .filter(|l| !l.starts_with('#'))
-            .map(|l| l.split_whitespace().nth(2).unwrap().parse().unwrap())
-            .collect();
-        assert!(v.len() > 1000, "{name}: {} rows", v.len());
-        v.iter().sum::<f64>() / v.len() as f64
-    };
+    let mean_fy = |name: &str| mean_fy(&dir, name);
     let buoyancy = rho0 * g * 0.04f64.powi(3);
     let fy_block = mean_fy("blockLoad");
     let weight = x.len() as f64 * rho0 * 0.01f64.powi(3) * g;
@@ -172,6 +188,72 @@ fn hydrostatic_column_pressure_is_rho_g_depth() {
         );
         assert!((hb - 0.2).abs() < 0.0025 && (hl - (0.2 - hl_offset)).abs() < 0.0025);
     }
+}
+
+#[test]
+fn hydrostatic_column_dfsph() {
+    let (_tmp, dir) = copy_case("hydrostaticColumn");
+    set_entry(&dir.join("system/controlDict"), "writeInterval", "0.5");
+    set_entry(
+        &dir.join("system/sphDict"),
+        "pressureSolver",
+        "{ type dfsph; }",
+    );
+    let sum = solve(&dir);
+    let st = sum.pressure_solver.expect("dfsph statistics");
+    let (rho0, g, surface) = (1000.0, 9.81, 0.2);
+    println!(
+        "{} steps (mean dt {:.2e} s), {:.2} density + {:.2} divergence iterations per step, \
+         {} steps above maxError 0.05 %, last density error {:.4} %",
+        sum.steps,
+        sum.mean_dt,
+        st.iterations as f64 / st.steps as f64,
+        st.iterations_v as f64 / st.steps as f64,
+        st.unconverged,
+        100.0 * st.density_error
+    );
+    assert_eq!(
+        st.unconverged, 0,
+        "a density solve stopped above its tolerance"
+    );
+    assert!(st.density_error <= 5e-4);
+    let (probes, rows) = probe_table(&dir);
+    assert!(rows.len() > 500, "probe rows: {}", rows.len());
+    println!(
+        "{:>22} {:>8} {:>10} {:>10} {:>9} {:>9}",
+        "probe (m)", "d [m]", "mean [Pa]", "ρgd [Pa]", "err/ρgd", "sd/ρgd"
+    );
+    for (k, xp) in probes.iter().enumerate() {
+        let want = rho0 * g * (surface - xp[1]);
+        let (mean, sd) = window_stats(&rows, k, 0.0, 1.0);
+        let err = mean / want - 1.0;
+        println!(
+            "({:.3} {:.3} {:.3}) {:>8.3} {mean:>10.1} {want:>10.1} {err:>+9.4} {:>9.3}   (tolerance 0.02)",
+            xp[0], xp[1], xp[2], surface - xp[1], sd / want
+        );
+        assert!(
+            err.abs() < 0.02,
+            "probe {k} at {xp:?}: mean off by {err:+.4} of ρgd"
+        );
+    }
+    let (_, x) = latest_positions(&dir);
+    let top = x.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + 0.005;
+    let buoyancy = rho0 * g * 0.04f64.powi(3);
+    let weight = x.len() as f64 * rho0 * 0.01f64.powi(3) * g;
+    let (fy_block, fy_all) = (mean_fy(&dir, "blockLoad"), mean_fy(&dir, "loads"));
+    println!(
+        "top y = {top:.4} m; block: F_y = {fy_block:.4} N vs ρ|g|V = {buoyancy:.4} N ({:+.2} %, \
+         tolerance 3 %); block + walls: {fy_all:.3} N vs −weight {:.3} N ({:+.2} %, tolerance 1 %)",
+        100.0 * (fy_block / buoyancy - 1.0),
+        -weight,
+        100.0 * (fy_all / -weight - 1.0)
+    );
+    assert!(
+        (top - 0.2).abs() < 0.01,
+        "column height changed by more than one spacing"
+    );
+    assert!((fy_block / buoyancy - 1.0).abs() < 0.03);
+    assert!((fy_all / -weight - 1.0).abs() < 0.01);
 }
 
 /// Front = largest x with at least `k` particles within one spacing behind it, plus dx/2.
