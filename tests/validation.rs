@@ -16,6 +16,7 @@
 //!    at `T = t sqrt(2g/a)`; the RMS of `Z_sim − Z_exp` over the 15 measured points is printed
 //!    and must stay under the tolerance stated below, and after the best constant shift of the
 //!    time origin (the experiment's gate opening) the front speed must match within ΔZ = 0.1.
+//!    Both with WCSPH and with DFSPH.
 //! 3. `damBreakMartinMoyce`: no water clings to the back wall: at t = 0.25 s the water height
 //!    within 2 cm of the wall tracks the height 2–4 cm from it.
 
@@ -275,13 +276,21 @@ pub fn front(x: &[[f64; 3]], dx: f64, k: usize) -> f64 {
 
 #[test]
 fn martin_moyce_surge_front() {
+    martin_moyce("wcsph");
+}
+
+#[test]
+fn martin_moyce_surge_front_dfsph() {
+    martin_moyce("dfsph");
+}
+
+fn martin_moyce(solver: &str) {
+    println!("pressureSolver {solver}");
     let (_tmp, dir) = copy_case("damBreakMartinMoyce");
     let dx = 0.1461 / 15.0;
-    set_entry(
-        &dir.join("system/sphDict"),
-        "particleSpacing",
-        &format!("{dx}"),
-    );
+    let sd = dir.join("system/sphDict");
+    set_entry(&sd, "particleSpacing", &format!("{dx}"));
+    set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
     solve(&dir);
     let a = 0.1461;
     let g: f64 = 9.81;

@@ -724,6 +724,9 @@ impl<K: KernelSet> Sph<K> {
         // an implicit solver applies the pressure itself: here its boundary terms enter the
         // loads only (with p_b/ρ_b² = 0, the fluid particle's own κ_i/ρ_i on the wall)
         let explicit_pressure = !st.pressure_solver.implicit();
+        let pair_cache = (!explicit_pressure).then_some(&self.implicit);
+        let needs_r = visc_kind == 1 || st_kind == 1;
+        let inv_m = 1.0 / m;
         let bnd = self.bnd.as_ref();
         let wall_nu = st.wall_nu;
         // loads on the solids: per chunk and solid, [pressure force, viscous force, pressure
@@ -750,16 +753,24 @@ impl<K: KernelSet> Sph<K> {
                     let mut a_v = Vec3::zeros();
                     let mut coh = Vec3::zeros();
                     let mut colour = ColourSums::default();
-                    for &j in nl.of(i) {
+                    let cached = pair_cache.map(|w| w.pair_factors(nl, i));
+                    for (n, &j) in nl.of(i).iter().enumerate() {
                         let j = j as usize;
                         let xij = xi - x[j];
                         let r2 = xij.norm_squared();
                         if r2 <= 1e-24 {
                             continue;
                         }
-                        let inv_r = 1.0 / r2.sqrt();
-                        let r = r2 * inv_r;
-                        let gw = xij * k.grad_scale(r, inv_r);
+                        // the implicit solver's pair factors m·grad_scale spare the square
+                        // root unless a term needs r itself
+                        let (r, gw) = match cached {
+                            Some(f) if !needs_r => (0.0, xij * (f[n] * inv_m)),
+                            _ => {
+                                let inv_r = 1.0 / r2.sqrt();
+                                let r = r2 * inv_r;
+                                (r, xij * k.grad_scale(r, inv_r))
+                            }
+                        };
                         if explicit_pressure {
                             a_p += if muller_pressure {
                                 pressure_force::muller2003::pair(pi, p[j], rho[j], gw)
@@ -782,7 +793,7 @@ impl<K: KernelSet> Sph<K> {
                             _ => {}
                         }
                         match st_kind {
-                            1 => colour.add(m / rho[j], xij * (k.dw_dr(r) * inv_r), k.lap_value(r)),
+                            1 => colour.add(m / rho[j], xij * (k.dw_dr(r) / r), k.lap_value(r)),
                             2 => coh += surface_tension::becker2007::pair(&xij, k.w(r2)),
                             _ => {}
                         }

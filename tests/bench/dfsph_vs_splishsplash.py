@@ -9,8 +9,8 @@ times, on one machine:
   `--end` simulated seconds, writing only the last time folder;
 * SPlisHSPlasH 2.19 (the PyPI `pysplishsplash` build) with its DFSPH (`simulationMethod` 4)
   at its defaults: the tank as a UnitBox wall scaled to the domain (0.584 x 0.584 x 0.146 m,
-  `mapInvert`, volume-map boundaries), the column as a fluid block (0.1461 x 0.292 x 0.146 m in
-  the corner), particle radius = spacing / 2, `cflMethod` 1; run as
+  `mapInvert`, volume-map boundaries), the column as a fluid block (up to 0.1461 x 0.292 x
+  0.146 m from the corner, starting one spacing off the walls: 22 748 particles), particle radius = spacing / 2, `cflMethod` 1; run as
   `splash --no-gui --stopAt END`.
 
 Both sides time their stepping only: ours the time loop (the summary's `wall time`), theirs the
@@ -69,9 +69,10 @@ def our_case(workdir, name, solver, end, spacing=SPACING):
 
 def run_ours(exe, case, threads):
     """Runs sph-solve; returns the summary's figures."""
-    p = subprocess.run([exe, "-q", "--threads", str(threads), case],
-                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    out = p.stdout
+    # the summary goes to stdout, the progress lines to stderr
+    p = subprocess.run([exe, "--threads", str(threads), case],
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out = p.stdout + p.stderr[-3000:]
     if p.returncode != 0:
         raise RuntimeError("sph-solve failed (rc %d):\n%s" % (p.returncode, out[-3000:]))
     get = lambda pat: re.search(pat, out, re.M)  # noqa: E731
@@ -114,7 +115,11 @@ def scene(box_obj, end):
         }],
         "FluidBlocks": [{
             "denseMode": 0,
-            "start": [0.0, 0.0, 0.0],
+            # one spacing off the walls, as the issue's reference run (22 748 particles, mean
+            # step 0.52 ms): a block from the corner itself overlaps the wall's volume map and
+            # starts violently (measured: 24 863 particles from r, mean step 0.16 ms, 3x the
+            # steps)
+            "start": [SPACING, SPACING, SPACING],
             "end": list(COLUMN),
             "translation": [0, 0, 0],
             "scale": [1, 1, 1],

@@ -14,6 +14,10 @@
 //! `--boundaries penalty+none,akinci2012` runs each size with each boundary method side by side
 //! (default: the case's own); `+METHOD` also sets `densityDiffusion` (`penalty+none` is the
 //! previous default: penalty walls and summation density).
+//! `--solver dfsph` selects the pressure solver (default: the case's, WCSPH). `--state FOLDER`
+//! starts from a written time folder of `cases/damBreak` instead of the jittered lattice (the
+//! developed flow: run the case to t = 0.3 s first, e.g. `endTime 0.3` in a copy, and pass
+//! `COPY/0.3`; the spacing must be the case's, 0.006 m).
 
 use sphwater::case::Case;
 use sphwater::solver::new_stepper;
@@ -39,6 +43,8 @@ fn main() {
     let mut sizes = vec![0.006, 0.0028];
     let mut jitter = 0.25f32;
     let mut boundaries: Vec<Option<String>> = vec![None];
+    let mut solver: Option<String> = None;
+    let mut state_dir: Option<std::path::PathBuf> = None;
     let args: Vec<String> = std::env::args().collect();
     let mut i = 1;
     while i < args.len() {
@@ -62,6 +68,8 @@ fn main() {
                     .map(|b| Some(b.to_string()))
                     .collect()
             }
+            "--solver" => solver = Some(args[i + 1].clone()),
+            "--state" => state_dir = Some(args[i + 1].clone().into()),
             other => panic!("unknown argument {other}"),
         }
         i += 2;
@@ -102,6 +110,9 @@ fn main() {
                                     text.push_str(&format!("densityDiffusion {d};\n"));
                                 }
                             }
+                            if let Some(p) = &solver {
+                                text.push_str(&format!("\npressureSolver {p};\n"));
+                            }
                         }
                         std::fs::write(tmp.path().join(sub).join(e.file_name()), text).unwrap();
                     }
@@ -111,7 +122,14 @@ fn main() {
             sphwater::app::with_threads(threads, || {
                 let base = vm_rss_bytes().unwrap_or(0.0);
                 let setup = case.solver_setup();
-                let mut ps = case.initial_particles(&setup);
+                let mut ps = match &state_dir {
+                    Some(folder) => {
+                        sphwater::app::solve::read_state(folder, "water")
+                            .expect("--state: a time folder of damBreak")
+                            .0
+                    }
+                    None => case.initial_particles(&setup),
+                };
                 // A perfect lattice makes every neighbour test predictable and over-reports the
                 // speed of a developed flow (measured: 1.4× on 28 k particles), so the particles
                 // are displaced by up to ±jitter·Δx per axis (deterministic xorshift).
@@ -123,8 +141,10 @@ fn main() {
                     (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5
                 };
                 let amp = 2.0 * jitter * setup.spacing;
-                for x in ps.x.iter_mut() {
-                    *x += sphwater::math::Vec3::new(rnd(), rnd(), rnd()) * amp;
+                if state_dir.is_none() {
+                    for x in ps.x.iter_mut() {
+                        *x += sphwater::math::Vec3::new(rnd(), rnd(), rnd()) * amp;
+                    }
                 }
                 let n = ps.len();
                 let limits = setup.limits;

@@ -130,6 +130,10 @@ pub struct Work {
     pub gsum: Vec<Vec3>,
     /// The boundary part `Σ_b ψ_b ∇W_ib` [kg/m⁴].
     pub gb: Vec<Vec3>,
+    /// Per chunk, beside each fluid neighbour of the lists, `m · grad_scale(r_ij)` [kg/m⁵]
+    /// (`m ∇W_ij = x_ij` times it): the positions do not move during the solves, so every
+    /// sweep reads it instead of a square root and a kernel evaluation per pair.
+    pair_gs: Vec<Vec<Real>>,
     /// Fluid plus boundary neighbours of each particle.
     count: Vec<u16>,
     /// The iteration's stiffness increment over the density, `Δκ_i/ρ_i`.
@@ -139,11 +143,21 @@ pub struct Work {
 }
 
 impl Work {
+    /// `m · grad_scale(r_ij)` of particle `i`'s fluid neighbours, in the order of `nl.of(i)`
+    /// (valid after [`density_and_factors`] built `nl`).
+    #[inline(always)]
+    pub fn pair_factors(&self, nl: &NeighborLists, i: usize) -> &[Real] {
+        let (c, l) = (i / CHUNK, i % CHUNK);
+        let off = &nl.chunks[c].off;
+        &self.pair_gs[c][off[l] as usize..off[l + 1] as usize]
+    }
+
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         (self.alpha.capacity() + self.q.capacity()) * 4
             + (self.gsum.capacity() + self.gb.capacity()) * 12
             + self.count.capacity() * 2
+            + self.pair_gs.iter().map(|g| g.capacity() * 4).sum::<usize>()
             + self.parts.capacity() * 8
     }
 }
@@ -171,6 +185,7 @@ pub fn density_and_factors<K: KernelSet>(
     work.count.resize(n, 0);
     nl.prepare(n, CHUNK);
     bl.prepare(n, CHUNK);
+    work.pair_gs.resize_with(nl.chunks.len(), Vec::new);
     // SPlisHSPlasH's threshold 1e-5 on the denominator in volumes (m/ρ0), here in masses
     let eps = 1e-5 * rho0 * rho0;
     rho.par_chunks_mut(CHUNK)
@@ -181,67 +196,76 @@ pub fn density_and_factors<K: KernelSet>(
                 .zip(work.gb.par_chunks_mut(CHUNK)),
         )
         .zip(work.count.par_chunks_mut(CHUNK))
-        .zip(nl.chunks.par_iter_mut().zip(bl.chunks.par_iter_mut()))
+        .zip(
+            nl.chunks
+                .par_iter_mut()
+                .zip(bl.chunks.par_iter_mut())
+                .zip(work.pair_gs.par_iter_mut()),
+        )
         .enumerate()
-        .for_each(|(c, ((((rho, alpha), (gs, gbs)), count), (nl, bl)))| {
-            nl.clear();
-            bl.clear();
-            for l in 0..rho.len() {
-                let i = c * CHUNK + l;
-                let xi = x[i];
-                let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
-                grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
-                    s += k.w(r2);
-                    if j == i {
-                        return;
-                    }
-                    nl.idx.push(j as u32);
-                    if r2 <= 1e-24 {
-                        return;
-                    }
-                    let inv_r = 1.0 / r2.sqrt();
-                    let gw = xij * (m * k.grad_scale(r2 * inv_r, inv_r));
-                    g += gw;
-                    g2 += gw.norm_squared();
-                });
-                nl.end_particle();
-                let mut r = m * s;
-                let mut gb = Vec3::zeros();
-                if let Some(b) = bnd {
-                    b.for_each_neighbor(&xi, h, |j, xib, r2| {
-                        r += b.psi[j] * k.w(r2);
-                        bl.idx.push(j as u32);
+        .for_each(
+            |(c, ((((rho, alpha), (gs, gbs)), count), ((nl, bl), pgs)))| {
+                nl.clear();
+                bl.clear();
+                pgs.clear();
+                for l in 0..rho.len() {
+                    let i = c * CHUNK + l;
+                    let xi = x[i];
+                    let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
+                    grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
+                        s += k.w(r2);
+                        if j == i {
+                            return;
+                        }
+                        nl.idx.push(j as u32);
                         if r2 <= 1e-24 {
+                            pgs.push(0.0);
                             return;
                         }
                         let inv_r = 1.0 / r2.sqrt();
-                        gb += xib * (b.psi[j] * k.grad_scale(r2 * inv_r, inv_r));
+                        let mg = m * k.grad_scale(r2 * inv_r, inv_r);
+                        pgs.push(mg);
+                        let gw = xij * mg;
+                        g += gw;
+                        g2 += gw.norm_squared();
                     });
+                    nl.end_particle();
+                    let mut r = m * s;
+                    let mut gb = Vec3::zeros();
+                    if let Some(b) = bnd {
+                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                            r += b.psi[j] * k.w(r2);
+                            bl.idx.push(j as u32);
+                            if r2 <= 1e-24 {
+                                return;
+                            }
+                            let inv_r = 1.0 / r2.sqrt();
+                            gb += xib * (b.psi[j] * k.grad_scale(r2 * inv_r, inv_r));
+                        });
+                    }
+                    bl.end_particle();
+                    // the pressure acts on the walls with the mirrored κ_b = κ_i: twice the boundary
+                    // gradient in the velocity change, once in the density change
+                    let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
+                    rho[l] = r;
+                    alpha[l] = if d > eps { r / d } else { 0.0 };
+                    gs[l] = g + gb;
+                    gbs[l] = gb;
+                    count[l] = (nl.of(l).len() + bl.of(l).len()).min(u16::MAX as usize) as u16;
                 }
-                bl.end_particle();
-                // the pressure acts on the walls with the mirrored κ_b = κ_i: twice the boundary
-                // gradient in the velocity change, once in the density change
-                let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
-                rho[l] = r;
-                alpha[l] = if d > eps { r / d } else { 0.0 };
-                gs[l] = g + gb;
-                gbs[l] = gb;
-                count[l] = (nl.of(l).len() + bl.of(l).len()).min(u16::MAX as usize) as u16;
-            }
-        });
+            },
+        );
 }
 
 /// The velocity divergence term of every particle, `d_i = v_i·G_i − m Σ_j v_j·∇W_ij`
 /// (= `Σ_j m (v_i − v_j)·∇W_ij + Σ_b ψ_b v_i·∇W_ib`, `G_i` the gradient sum), turned by
 /// `stiffness(i, d_i)` into `(Δκ_i/ρ_i, error_i)`; returns the error sum (chunk order).
 #[allow(clippy::too_many_arguments)]
-fn sweep_stiffness<K: KernelSet>(
-    k: &K,
-    nl: &NeighborLists,
+fn sweep_stiffness(
+    (nl, pair_gs): (&NeighborLists, &[Vec<Real>]),
     x: &[Vec3],
     v: &[Vec3],
     gsum: &[Vec3],
-    m: Real,
     q: &mut [Real],
     parts: &mut Vec<f64>,
     stiffness: impl Fn(usize, Real) -> (Real, Real) + Sync,
@@ -252,23 +276,18 @@ fn sweep_stiffness<K: KernelSet>(
         .zip(parts.par_iter_mut())
         .enumerate()
         .for_each(|(c, (q, part))| {
-            let lists = &nl.chunks[c];
+            let (lists, gs) = (&nl.chunks[c], &pair_gs[c]);
             let mut err = 0.0f64;
             for l in 0..q.len() {
                 let i = c * CHUNK + l;
                 let xi = x[i];
+                let (a, b) = (lists.off[l] as usize, lists.off[l + 1] as usize);
                 let mut s: Real = 0.0;
-                for &j in lists.of(l) {
+                for (&j, &g) in lists.idx[a..b].iter().zip(&gs[a..b]) {
                     let j = j as usize;
-                    let xij = xi - x[j];
-                    let r2 = xij.norm_squared();
-                    if r2 <= 1e-24 {
-                        continue;
-                    }
-                    let inv_r = 1.0 / r2.sqrt();
-                    s += v[j].dot(&xij) * k.grad_scale(r2 * inv_r, inv_r);
+                    s += v[j].dot(&(xi - x[j])) * g;
                 }
-                let d = v[i].dot(&gsum[i]) - m * s;
+                let d = v[i].dot(&gsum[i]) - s;
                 let (qi, e) = stiffness(i, d);
                 q[l] = qi;
                 err += e as f64;
@@ -281,14 +300,12 @@ fn sweep_stiffness<K: KernelSet>(
 /// Applies the stiffness increments: `v_i −= scale (q_i G_i + m Σ_j q_j ∇W_ij)` with
 /// `q = Δκ/ρ`, and adds `kappa_scale · q_i ρ_i` to the particle's summed stiffness `kappa`.
 #[allow(clippy::too_many_arguments)]
-fn sweep_velocities<K: KernelSet>(
-    k: &K,
-    nl: &NeighborLists,
+fn sweep_velocities(
+    (nl, pair_gs): (&NeighborLists, &[Vec<Real>]),
     x: &[Vec3],
     rho: &[Real],
     (gsum, gb): (&[Vec3], &[Vec3]),
     q: &[Real],
-    m: Real,
     (scale, kappa_scale): (Real, Real),
     v: &mut [Vec3],
     kappa: &mut [Real],
@@ -297,22 +314,17 @@ fn sweep_velocities<K: KernelSet>(
         .zip(kappa.par_chunks_mut(CHUNK))
         .enumerate()
         .for_each(|(c, (v, kappa))| {
-            let lists = &nl.chunks[c];
+            let (lists, gs) = (&nl.chunks[c], &pair_gs[c]);
             for l in 0..v.len() {
                 let i = c * CHUNK + l;
                 let xi = x[i];
+                let (a, b) = (lists.off[l] as usize, lists.off[l + 1] as usize);
                 let mut s = Vec3::zeros();
-                for &j in lists.of(l) {
+                for (&j, &g) in lists.idx[a..b].iter().zip(&gs[a..b]) {
                     let j = j as usize;
-                    let xij = xi - x[j];
-                    let r2 = xij.norm_squared();
-                    if r2 <= 1e-24 {
-                        continue;
-                    }
-                    let inv_r = 1.0 / r2.sqrt();
-                    s += xij * (q[j] * k.grad_scale(r2 * inv_r, inv_r));
+                    s += (xi - x[j]) * (q[j] * g);
                 }
-                v[l] -= ((gsum[i] + gb[i]) * q[i] + s * m) * scale;
+                v[l] -= ((gsum[i] + gb[i]) * q[i] + s) * scale;
                 kappa[l] += q[i] * rho[i] * kappa_scale;
             }
         });
@@ -357,12 +369,10 @@ impl<K: KernelSet> System<'_, K> {
         let rho = self.rho;
         let kap = &*kappa;
         sweep_stiffness(
-            self.k,
-            self.nl,
+            (self.nl, &work.pair_gs),
             self.x,
             v,
             &work.gsum,
-            self.m,
             &mut work.q,
             &mut work.parts,
             |i, d| {
@@ -376,13 +386,11 @@ impl<K: KernelSet> System<'_, K> {
         );
         kappa.iter_mut().for_each(|k| *k = 0.0);
         sweep_velocities(
-            self.k,
-            self.nl,
+            (self.nl, &work.pair_gs),
             self.x,
             rho,
             (&work.gsum, &work.gb),
             &work.q,
-            self.m,
             scale,
             v,
             kappa,
@@ -412,12 +420,10 @@ impl<K: KernelSet> System<'_, K> {
             let alpha = &work.alpha;
             let err = norm
                 * sweep_stiffness(
-                    self.k,
-                    self.nl,
+                    (self.nl, &work.pair_gs),
                     self.x,
                     v,
                     &work.gsum,
-                    self.m,
                     &mut work.q,
                     &mut work.parts,
                     |i, d| {
@@ -430,13 +436,11 @@ impl<K: KernelSet> System<'_, K> {
                 return (it, err);
             }
             sweep_velocities(
-                self.k,
-                self.nl,
+                (self.nl, &work.pair_gs),
                 self.x,
                 rho,
                 (&work.gsum, &work.gb),
                 &work.q,
-                self.m,
                 (dt, 1.0),
                 v,
                 kappa,
@@ -471,12 +475,10 @@ impl<K: KernelSet> System<'_, K> {
             let alpha = &work.alpha;
             let err = norm
                 * sweep_stiffness(
-                    self.k,
-                    self.nl,
+                    (self.nl, &work.pair_gs),
                     self.x,
                     v,
                     &work.gsum,
-                    self.m,
                     &mut work.q,
                     &mut work.parts,
                     |i, d| {
@@ -489,13 +491,11 @@ impl<K: KernelSet> System<'_, K> {
                 break (it, err);
             }
             sweep_velocities(
-                self.k,
-                self.nl,
+                (self.nl, &work.pair_gs),
                 self.x,
                 rho,
                 (&work.gsum, &work.gb),
                 &work.q,
-                self.m,
                 (1.0, to_kappa),
                 v,
                 kappa_v,
