@@ -233,3 +233,43 @@ fn non_finite_times_are_errors_not_panics() {
         assert!(time_folders(&dir).is_empty(), "nothing written");
     }
 }
+
+#[test]
+fn dfsph_rejects_the_methods_it_cannot_use() {
+    // penalty walls (a stiff spring would set the step) and the explicit Euler update (DFSPH
+    // sets the velocity first), each named with file:line:col; and minIterations above
+    // maxIterations
+    for (key, value, expect) in [
+        ("boundary", "{ type penalty; }", "boundary penalty"),
+        (
+            "timeIntegration",
+            "{ type explicitEuler; }",
+            "symplecticEuler",
+        ),
+    ] {
+        let (_t, dir) = copy_case("damBreak");
+        let sd = dir.join("system/sphDict");
+        set_entry(&sd, "pressureSolver", "{ type dfsph; }");
+        set_entry(&sd, key, value);
+        let (code, err) = run("sph-solve", &dir);
+        println!("{key} {value}: exit {code}: {err}");
+        assert_eq!(code, 1);
+        assert!(
+            err.contains("system/sphDict:") && err.contains(expect),
+            "{err}"
+        );
+        assert!(time_folders(&dir).is_empty(), "nothing written");
+    }
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(
+        &dir.join("system/sphDict"),
+        "pressureSolver",
+        "{ type dfsph; minIterations 5; maxIterations 3; }",
+    );
+    let (code, err) = run("sph-solve", &dir);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("minIterations") && err.contains("maxIterations"),
+        "{err}"
+    );
+}
