@@ -397,6 +397,45 @@ impl<K: KernelSet> System<'_, K> {
         );
     }
 
+    /// Jacobi iterations shared by both solvers: each computes every particle's stiffness
+    /// increment `Δκ_i/ρ_i` and error from its divergence term `d_i` with `stiffness(i, d_i,
+    /// α_i)`, stops once `norm · Σ error ≤ tol` after at least `min` iterations (or after
+    /// `max`), and otherwise applies the increments (`scale` as in [`sweep_velocities`]).
+    #[allow(clippy::too_many_arguments)]
+    fn iterate(
+        &self,
+        work: &mut Work,
+        v: &mut [Vec3],
+        kappa: &mut [Real],
+        scale: (Real, Real),
+        (tol, min, max): (f64, u32, u32),
+        norm: f64,
+        stiffness: impl Fn(usize, Real, Real) -> (Real, Real) + Sync,
+    ) -> (u32, f64) {
+        let Work {
+            alpha,
+            gsum,
+            gb,
+            q,
+            parts,
+            pair_gs,
+            ..
+        } = work;
+        let lists = (self.nl, pair_gs.as_slice());
+        let mut it = 0;
+        loop {
+            let err = norm
+                * sweep_stiffness(lists, self.x, v, gsum, q, parts, |i, d| {
+                    stiffness(i, d, alpha[i])
+                });
+            if (err <= tol && it >= min) || it >= max {
+                return (it, err);
+            }
+            sweep_velocities(lists, self.x, self.rho, (gsum, gb), q, scale, v, kappa);
+            it += 1;
+        }
+    }
+
     /// The constant-density solver for step `dt` on the predicted velocities `v`; `kappa` is
     /// the summed stiffness κ [m²/s²] (in: the last step's, out: this step's). Returns the
     /// iterations and the final average density error (fraction of ρ0).
@@ -408,45 +447,18 @@ impl<K: KernelSet> System<'_, K> {
         v: &mut [Vec3],
         kappa: &mut [Real],
     ) -> (u32, f64) {
-        let n = self.x.len();
         let (rho, rho0) = (self.rho, self.rho0);
         self.warm_start(cfg.warm_start, work, (dt, 1.0), v, kappa, |i, d| {
             rho[i] + dt * d > rho0
         });
         let inv_dt2 = 1.0 / (dt * dt);
-        let norm = 1.0 / (n.max(1) as f64 * rho0 as f64);
-        let mut it = 0;
-        loop {
-            let alpha = &work.alpha;
-            let err = norm
-                * sweep_stiffness(
-                    (self.nl, &work.pair_gs),
-                    self.x,
-                    v,
-                    &work.gsum,
-                    &mut work.q,
-                    &mut work.parts,
-                    |i, d| {
-                        // ρ* clamped at ρ0: an expanded particle (a free surface) is not pulled
-                        let e = (rho[i] + dt * d - rho0).max(0.0);
-                        (e * inv_dt2 * alpha[i] / rho[i], e)
-                    },
-                );
-            if (err <= cfg.max_error && it >= cfg.min_iterations) || it >= cfg.max_iterations {
-                return (it, err);
-            }
-            sweep_velocities(
-                (self.nl, &work.pair_gs),
-                self.x,
-                rho,
-                (&work.gsum, &work.gb),
-                &work.q,
-                (dt, 1.0),
-                v,
-                kappa,
-            );
-            it += 1;
-        }
+        let norm = 1.0 / (self.x.len().max(1) as f64 * rho0 as f64);
+        let limits = (cfg.max_error, cfg.min_iterations, cfg.max_iterations);
+        self.iterate(work, v, kappa, (dt, 1.0), limits, norm, |i, d, alpha| {
+            // ρ* clamped at ρ0: an expanded particle (a free surface) is not pulled
+            let e = (rho[i] + dt * d - rho0).max(0.0);
+            (e * inv_dt2 * alpha / rho[i], e)
+        })
     }
 
     /// The divergence-free solver for step `dt` on the velocities `v`; `kappa_v` is the summed
@@ -460,7 +472,6 @@ impl<K: KernelSet> System<'_, K> {
         v: &mut [Vec3],
         kappa_v: &mut [Real],
     ) -> (u32, f64) {
-        let n = self.x.len();
         let rho = self.rho;
         let count = std::mem::take(&mut work.count);
         let counted = |i: usize| count[i] as usize >= MIN_NEIGHBOURS_V;
@@ -469,39 +480,21 @@ impl<K: KernelSet> System<'_, K> {
         self.warm_start(cfg.warm_start, work, (1.0, to_kappa), v, kappa_v, |i, d| {
             counted(i) && d > 0.0
         });
-        let norm = dt as f64 / (n.max(1) as f64 * self.rho0 as f64);
-        let mut it = 0;
-        let result = loop {
-            let alpha = &work.alpha;
-            let err = norm
-                * sweep_stiffness(
-                    (self.nl, &work.pair_gs),
-                    self.x,
-                    v,
-                    &work.gsum,
-                    &mut work.q,
-                    &mut work.parts,
-                    |i, d| {
-                        // only compression is corrected, and not in a splash
-                        let e = if counted(i) { d.max(0.0) } else { 0.0 };
-                        (e * alpha[i] / rho[i], e)
-                    },
-                );
-            if (err <= cfg.max_error_v && it >= 1) || it >= cfg.max_iterations_v {
-                break (it, err);
-            }
-            sweep_velocities(
-                (self.nl, &work.pair_gs),
-                self.x,
-                rho,
-                (&work.gsum, &work.gb),
-                &work.q,
-                (1.0, to_kappa),
-                v,
-                kappa_v,
-            );
-            it += 1;
-        };
+        let norm = dt as f64 / (self.x.len().max(1) as f64 * self.rho0 as f64);
+        let limits = (cfg.max_error_v, 1, cfg.max_iterations_v);
+        let result = self.iterate(
+            work,
+            v,
+            kappa_v,
+            (1.0, to_kappa),
+            limits,
+            norm,
+            |i, d, alpha| {
+                // only compression is corrected, and not in a splash
+                let e = if counted(i) { d.max(0.0) } else { 0.0 };
+                (e * alpha / rho[i], e)
+            },
+        );
         work.count = count;
         result
     }
