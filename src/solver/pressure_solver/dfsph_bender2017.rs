@@ -31,7 +31,7 @@
 //!   a known acceleration added to the non-pressure forces. With Akinci's one-sided term alone
 //!   (`κ_b = 0`, SPlisHSPlasH's choice) the near-wall particles carry twice the pressure: probe
 //!   means 0.5 Δx off the floor +34 %, in a corner +157 %; with the mirror and the hydrostatic
-//!   part, within 3 %.
+//!   part, within 2 %.
 //! * **Warm start** (SPlisHSPlasH's rule): half the last step's summed stiffness is applied
 //!   first, to the particles that the current velocities compress only; the iterations then add
 //!   non-negative increments (`ρ*` clamped at ρ0, `Dρ/Dt` at 0). The full sum with increments of
@@ -40,6 +40,10 @@
 //!   stiffness no longer needed is applied step after step and pumps the fluid apart.
 //! * The divergence-free solver leaves particles with fewer than 20 fluid and boundary
 //!   neighbours alone (as SPlisHSPlasH does), where `Dρ/Dt` of a splash is not a compression.
+//! * **Cached pair factors.** The positions do not move during the solves, so the density pass
+//!   stores `m ∂W/∂r / r` beside each neighbour-list entry and every sweep reads it instead of a
+//!   square root and a kernel evaluation: measured on `cases/damBreak`, the sweeps 2.6× faster
+//!   and the step 1.7×, for 4 bytes per neighbour pair (~150 B per particle).
 //!
 //! Both convergence tests are averages over all particles of the compression,
 //! `mean(max(ρ*_i − ρ0, 0))/ρ0 ≤ maxError` and `Δt · mean(max(Dρ_i/Dt, 0))/ρ0 ≤ maxErrorV`, the
@@ -51,7 +55,7 @@
 //! In the resting column the particles keep moving at |v|rms ≈ 0.05–0.15 m/s after 0.1 s
 //! (WCSPH: 0.026 m/s at 0.3 s; SPlisHSPlasH 2.19 DFSPH with volume maps in the same column:
 //! 0.1 m/s), and a probe's pressure from one step to the next scatters by about its mean; the
-//! time means are within 3 % of ρgd.
+//! time means are within 2 % of ρgd (`tests/validation.rs`).
 
 use super::{PressureSolver, SolverStats};
 use crate::kernel::KernelSet;
