@@ -166,25 +166,23 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             rho.len()
         )));
     }
-    // the implicit solvers' warm start: without it a restart would not be bit for bit
-    let mut warm = Vec::new();
-    for name in ["kappa", "kappaV"] {
+    // the implicit solvers' warm start (absent for WCSPH): without it a restart would not be
+    // bit for bit
+    let optional = |name: &str| -> Result<Vec<Real>> {
         let f = lag.join(name);
-        let a = if f.is_file() {
-            ff::read_scalar_field(&f)?
-        } else {
-            Vec::new()
-        };
-        if !a.is_empty() && a.len() != n {
+        if !f.is_file() {
+            return Ok(Vec::new());
+        }
+        let a = ff::read_scalar_field(&f)?;
+        if a.len() != n {
             return Err(restart_err(format!(
                 "positions has {n} particles, {name} {}: expected equal sizes",
                 a.len()
             )));
         }
-        warm.push(a);
-    }
-    let kappa_v = warm.pop().unwrap_or_default();
-    let kappa = warm.pop().unwrap_or_default();
+        Ok(a)
+    };
+    let (kappa, kappa_v) = (optional("kappa")?, optional("kappaV")?);
     Ok((
         ParticleSet {
             x,

@@ -442,11 +442,10 @@ impl<K: KernelSet> Sph<K> {
     /// non-pressure accelerations, then constant density on the predicted velocities.
     fn implicit_velocities(&mut self, cfg: &dfsph_bender2017::Dfsph, dt: Real) {
         let sys = dfsph_bender2017::System {
-            k: &self.k,
             nl: &self.nl,
+            bl: &self.bl,
             x: &self.ps.x,
             rho: &self.ps.rho,
-            m: self.setup.mass,
             rho0: self.setup.rho0,
         };
         let div = if cfg.divergence {
@@ -888,10 +887,8 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.ps.permute(&self.perm, &mut self.scratch);
         self.acc.resize(self.ps.len(), Vec3::zeros());
         if self.setup.pressure_solver.implicit() {
+            // (no wall-pressure extrapolation: the solves carry the wall pressure)
             self.density_and_factors();
-            if let Some(b) = self.bnd.as_mut() {
-                b.mark_active(&self.bl);
-            }
             self.forces();
             self.reduce_loads();
             return;

@@ -11,7 +11,7 @@ edges; the true surface is flat, so smaller is smoother).
 
     python3 tests/bench/surface_vs_splashsurf.py \
         --ours "target/release/examples/surface_bench" \
-        --splashsurf "/work/scratch/benchvenv/bin/pysplashsurf" --sizes 100k 1M
+        --splashsurf "$PEERS/ss/bin/splashsurf" --sizes 100k 1M
 
 Needs numpy and meshio (for reading the meshes back). Resolution parameters follow
 splashsurf's conventions: particle radius r = d/2, smoothing length 2 r (support 4 r = 2 d),

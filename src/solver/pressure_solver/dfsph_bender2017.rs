@@ -138,8 +138,6 @@ pub struct Work {
     /// (`m ∇W_ij = x_ij` times it): the positions do not move during the solves, so every
     /// sweep reads it instead of a square root and a kernel evaluation per pair.
     pair_gs: Vec<Vec<Real>>,
-    /// Fluid plus boundary neighbours of each particle.
-    count: Vec<u16>,
     /// The iteration's stiffness increment over the density, `Δκ_i/ρ_i`.
     q: Vec<Real>,
     /// Per-chunk error sums.
@@ -160,7 +158,6 @@ impl Work {
     pub fn memory_bytes(&self) -> usize {
         (self.alpha.capacity() + self.q.capacity()) * 4
             + (self.gsum.capacity() + self.gb.capacity()) * 12
-            + self.count.capacity() * 2
             + self.pair_gs.iter().map(|g| g.capacity() * 4).sum::<usize>()
             + self.parts.capacity() * 8
     }
@@ -186,7 +183,6 @@ pub fn density_and_factors<K: KernelSet>(
     work.alpha.resize(n, 0.0);
     work.gsum.resize(n, Vec3::zeros());
     work.gb.resize(n, Vec3::zeros());
-    work.count.resize(n, 0);
     nl.prepare(n, CHUNK);
     bl.prepare(n, CHUNK);
     work.pair_gs.resize_with(nl.chunks.len(), Vec::new);
@@ -199,7 +195,6 @@ pub fn density_and_factors<K: KernelSet>(
                 .par_chunks_mut(CHUNK)
                 .zip(work.gb.par_chunks_mut(CHUNK)),
         )
-        .zip(work.count.par_chunks_mut(CHUNK))
         .zip(
             nl.chunks
                 .par_iter_mut()
@@ -207,58 +202,55 @@ pub fn density_and_factors<K: KernelSet>(
                 .zip(work.pair_gs.par_iter_mut()),
         )
         .enumerate()
-        .for_each(
-            |(c, ((((rho, alpha), (gs, gbs)), count), ((nl, bl), pgs)))| {
-                nl.clear();
-                bl.clear();
-                pgs.clear();
-                for l in 0..rho.len() {
-                    let i = c * CHUNK + l;
-                    let xi = x[i];
-                    let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
-                    grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
-                        s += k.w(r2);
-                        if j == i {
-                            return;
-                        }
-                        nl.idx.push(j as u32);
+        .for_each(|(c, (((rho, alpha), (gs, gbs)), ((nl, bl), pgs)))| {
+            nl.clear();
+            bl.clear();
+            pgs.clear();
+            for l in 0..rho.len() {
+                let i = c * CHUNK + l;
+                let xi = x[i];
+                let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
+                grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
+                    s += k.w(r2);
+                    if j == i {
+                        return;
+                    }
+                    nl.idx.push(j as u32);
+                    if r2 <= 1e-24 {
+                        pgs.push(0.0);
+                        return;
+                    }
+                    let inv_r = 1.0 / r2.sqrt();
+                    let mg = m * k.grad_scale(r2 * inv_r, inv_r);
+                    pgs.push(mg);
+                    let gw = xij * mg;
+                    g += gw;
+                    g2 += gw.norm_squared();
+                });
+                nl.end_particle();
+                let mut r = m * s;
+                let mut gb = Vec3::zeros();
+                if let Some(b) = bnd {
+                    b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                        r += b.psi[j] * k.w(r2);
+                        bl.idx.push(j as u32);
                         if r2 <= 1e-24 {
-                            pgs.push(0.0);
                             return;
                         }
                         let inv_r = 1.0 / r2.sqrt();
-                        let mg = m * k.grad_scale(r2 * inv_r, inv_r);
-                        pgs.push(mg);
-                        let gw = xij * mg;
-                        g += gw;
-                        g2 += gw.norm_squared();
+                        gb += xib * (b.psi[j] * k.grad_scale(r2 * inv_r, inv_r));
                     });
-                    nl.end_particle();
-                    let mut r = m * s;
-                    let mut gb = Vec3::zeros();
-                    if let Some(b) = bnd {
-                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
-                            r += b.psi[j] * k.w(r2);
-                            bl.idx.push(j as u32);
-                            if r2 <= 1e-24 {
-                                return;
-                            }
-                            let inv_r = 1.0 / r2.sqrt();
-                            gb += xib * (b.psi[j] * k.grad_scale(r2 * inv_r, inv_r));
-                        });
-                    }
-                    bl.end_particle();
-                    // the pressure acts on the walls with the mirrored κ_b = κ_i: twice the boundary
-                    // gradient in the velocity change, once in the density change
-                    let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
-                    rho[l] = r;
-                    alpha[l] = if d > eps { r / d } else { 0.0 };
-                    gs[l] = g + gb;
-                    gbs[l] = gb;
-                    count[l] = (nl.of(l).len() + bl.of(l).len()).min(u16::MAX as usize) as u16;
                 }
-            },
-        );
+                bl.end_particle();
+                // the pressure acts on the walls with the mirrored κ_b = κ_i: twice the boundary
+                // gradient in the velocity change, once in the density change
+                let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
+                rho[l] = r;
+                alpha[l] = if d > eps { r / d } else { 0.0 };
+                gs[l] = g + gb;
+                gbs[l] = gb;
+            }
+        });
 }
 
 /// The velocity divergence term of every particle, `d_i = v_i·G_i − m Σ_j v_j·∇W_ij`
@@ -335,22 +327,20 @@ fn sweep_velocities(
 }
 
 /// The particle state and neighbourhood both solvers work on.
-pub struct System<'a, K: KernelSet> {
-    /// Kernel set.
-    pub k: &'a K,
-    /// Fluid neighbour lists.
+pub struct System<'a> {
+    /// Fluid neighbour lists (their pair factors are in [`Work`]).
     pub nl: &'a NeighborLists,
+    /// Boundary neighbour lists.
+    pub bl: &'a NeighborLists,
     /// Positions [m].
     pub x: &'a [Vec3],
     /// Densities [kg/m³].
     pub rho: &'a [Real],
-    /// Particle mass [kg].
-    pub m: Real,
     /// ρ0 [kg/m³].
     pub rho0: Real,
 }
 
-impl<K: KernelSet> System<'_, K> {
+impl System<'_> {
     /// Warm start (the rule of SPlisHSPlasH's DFSPH): half the summed stiffness of the last
     /// step is applied first, and only to particles that the current velocities compress
     /// (`compressing(i, d_i)`); `kappa` then holds what was applied. Without the restriction
@@ -367,7 +357,7 @@ impl<K: KernelSet> System<'_, K> {
     ) {
         work.q.resize(v.len(), 0.0);
         if !on {
-            kappa.iter_mut().for_each(|k| *k = 0.0);
+            kappa.fill(0.0);
             return;
         }
         let rho = self.rho;
@@ -388,7 +378,7 @@ impl<K: KernelSet> System<'_, K> {
                 (q, 0.0)
             },
         );
-        kappa.iter_mut().for_each(|k| *k = 0.0);
+        kappa.fill(0.0);
         sweep_velocities(
             (self.nl, &work.pair_gs),
             self.x,
@@ -477,8 +467,7 @@ impl<K: KernelSet> System<'_, K> {
         kappa_v: &mut [Real],
     ) -> (u32, f64) {
         let rho = self.rho;
-        let count = std::mem::take(&mut work.count);
-        let counted = |i: usize| count[i] as usize >= MIN_NEIGHBOURS_V;
+        let counted = |i: usize| self.nl.of(i).len() + self.bl.of(i).len() >= MIN_NEIGHBOURS_V;
         // κ^v is kept as a pressure over density, `Δt κ^v / Δt`, so that `p = ρ (κ + κ^v)`
         let to_kappa = 1.0 / dt;
         self.warm_start(cfg.warm_start, work, (1.0, to_kappa), v, kappa_v, |i, d| {
@@ -499,7 +488,6 @@ impl<K: KernelSet> System<'_, K> {
                 (e * alpha / rho[i], e)
             },
         );
-        work.count = count;
         result
     }
 }
