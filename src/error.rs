@@ -32,6 +32,18 @@ pub enum Error {
     /// Surface reconstruction failed.
     #[error("surface: {0}")]
     Surface(String),
+    /// Stopped by a signal after writing a last time folder.
+    #[error("stopped by signal {signal} at t = {time} s, step {step}; the last time folder is {folder}: restart with startFrom latestTime")]
+    Interrupted {
+        /// The signal number (2 SIGINT, 15 SIGTERM).
+        signal: i32,
+        /// Simulated time reached [s].
+        time: f64,
+        /// Step reached.
+        step: u64,
+        /// The time folder written at the stop.
+        folder: String,
+    },
     /// Bad command-line arguments.
     #[error("usage: {0}")]
     Usage(String),

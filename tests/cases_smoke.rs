@@ -41,6 +41,7 @@ fn every_shipped_case_runs_shortened() {
             &sphwater::app::SolveOptions {
                 threads: None,
                 quiet: true,
+                ..Default::default()
             },
         )
         .unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -85,6 +85,7 @@ fn one_and_two_threads_give_identical_states() {
             let opts = sphwater::app::SolveOptions {
                 threads: Some(threads),
                 quiet: true,
+                ..Default::default()
             };
             let sum = sphwater::app::run_solve(&dir, &opts).expect("solve");
             let lag = dir.join(end).join("lagrangian/water");

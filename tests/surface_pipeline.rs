@@ -34,6 +34,7 @@ fn solve_then_surface_on_a_small_case() {
         &SolveOptions {
             threads: None,
             quiet: true,
+            ..Default::default()
         },
     )
     .unwrap();

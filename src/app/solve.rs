@@ -1,9 +1,9 @@
 //! `sph-solve`: the time loop, time folders, the VTU series, probes and the run summary.
 
 use super::progress::Progress;
-use crate::case::control::{StartFrom, WriteControl};
+use crate::case::control::{Control, StartFrom, StopAt, WriteControl};
 use crate::case::foam;
-use crate::case::time_name::{format_g, time_name};
+use crate::case::time_name::{format_g, same_time, time_name};
 use crate::case::Case;
 use crate::error::{Error, Result};
 use crate::io::foam_fields as ff;
@@ -27,6 +27,9 @@ pub struct SolveOptions {
     pub threads: Option<usize>,
     /// No progress output.
     pub quiet: bool,
+    /// Set to a signal number (SIGINT, SIGTERM) to stop: the run finishes its step, writes a
+    /// time folder and returns [`Error::Interrupted`].
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
 }
 
 /// What a run did, for the log and the benchmark.
@@ -107,7 +110,9 @@ pub fn time_folders(dir: &Path, cloud: &str) -> Result<Vec<(f64, String)>> {
     let rd = fs::read_dir(dir).map_err(|e| IoError::os(dir, e))?;
     for e in rd.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        let Ok(t) = name.parse::<f64>() else { continue };
+        let Some(t) = parse_time_name(&name) else {
+            continue;
+        };
         let p = e.path();
         if p.join("uniform/time").is_file()
             && p.join("lagrangian").join(cloud).join("positions").is_file()
@@ -117,6 +122,152 @@ pub fn time_folders(dir: &Path, cloud: &str) -> Result<Vec<(f64, String)>> {
     }
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(out)
+}
+
+/// The time a folder name stands for: a finite number as OpenFOAM writes times (`0.05`,
+/// `1e-05`, `-1`), not `nan`, `inf` or `infinity`, which Rust's parser would take.
+pub fn parse_time_name(name: &str) -> Option<f64> {
+    let first = name.chars().next()?;
+    if !(first.is_ascii_digit() || matches!(first, '-' | '+' | '.')) {
+        return None;
+    }
+    name.parse::<f64>().ok().filter(|t| t.is_finite())
+}
+
+/// Puts back what a kill between two renames left: `.NAME.old` is a whole time folder moved
+/// aside while its replacement was renamed in; with no `NAME` beside it, it is restored.
+/// Temporary folders and files (`.NAME.tmp`, the series' temporary index and frames) are
+/// removed. Returns the names restored.
+pub fn recover_interrupted_writes(dir: &Path) -> Result<Vec<String>> {
+    let mut restored = Vec::new();
+    let rd = fs::read_dir(dir).map_err(|e| IoError::os(dir, e))?;
+    let mut entries: Vec<_> = rd.flatten().map(|e| e.file_name()).collect();
+    entries.sort();
+    for os in entries {
+        let name = os.to_string_lossy().into_owned();
+        let Some(inner) = name.strip_prefix('.') else {
+            continue;
+        };
+        let path = dir.join(&name);
+        if let Some(time) = inner.strip_suffix(".old") {
+            if parse_time_name(time).is_none() {
+                continue;
+            }
+            let fin = dir.join(time);
+            if fin.exists() {
+                fs::remove_dir_all(&path).map_err(|e| IoError::os(&path, e))?;
+            } else {
+                crate::io::rename(&path, &fin).map_err(|e| IoError::os(&fin, e))?;
+                restored.push(time.to_string());
+            }
+        } else if let Some(time) = inner.strip_suffix(".tmp") {
+            if parse_time_name(time).is_some() && path.is_dir() {
+                fs::remove_dir_all(&path).map_err(|e| IoError::os(&path, e))?;
+            }
+        }
+    }
+    let vtk = dir.join("VTK");
+    if let Ok(rd) = fs::read_dir(&vtk) {
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            // only this program's own temporaries (sph-surface may be writing beside it)
+            if (name.starts_with(".particles") || name.starts_with(".boundary"))
+                && name.ends_with(".tmp")
+            {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
+    Ok(restored)
+}
+
+/// The particle series at a restart from time `t_start`, made whole: a kill after a time
+/// folder was renamed into place but before its VTU frame and index entry were written leaves
+/// a folder without a frame. Every complete time folder up to `t_start` gets its frame (read
+/// back from the folder), index entries whose file is gone are dropped, and the frames are
+/// numbered in time order again (`particles_0000`, `_0001`, …), so frame numbers and times
+/// never disagree. Frames of folders that `purgeWrite` removed are kept.
+fn rebuild_series(
+    case: &Case,
+    folders: &[(f64, String)],
+    t_start: f64,
+    progress: &Progress,
+) -> Result<Series> {
+    let vtk_dir = case.dir.join("VTK");
+    let mut series = Series::resume(&vtk_dir, "particles", "vtu", t_start)?;
+    series.frames.retain(|f| vtk_dir.join(&f.file).is_file());
+    enum Source {
+        Frame(String),
+        Folder(String),
+    }
+    let mut all: Vec<(f64, Source)> = series
+        .frames
+        .iter()
+        .map(|f| (f.time, Source::Frame(f.file.clone())))
+        .collect();
+    for (t, name) in folders {
+        if *t <= t_start || same_time(*t, t_start) {
+            if !series.frames.iter().any(|f| same_time(f.time, *t)) {
+                all.push((*t, Source::Folder(name.clone())));
+            }
+        }
+    }
+    all.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let in_order = all
+        .iter()
+        .enumerate()
+        .all(|(k, (_, src))| matches!(src, Source::Frame(f) if *f == series.frame_name(k)));
+    if in_order && all.len() == series.frames.len() {
+        return Ok(series);
+    }
+    // renumber in two passes through temporary names, so no frame overwrites another
+    let mut moved = Vec::new();
+    for (k, (_, src)) in all.iter().enumerate() {
+        if let Source::Frame(f) = src {
+            if *f != series.frame_name(k) {
+                let from = vtk_dir.join(f);
+                let via = vtk_dir.join(format!(".particles.renumber.{k}"));
+                crate::io::rename(&from, &via).map_err(|e| IoError::os(&from, e))?;
+                moved.push((via, series.frame_path(k)));
+            }
+        }
+    }
+    for (via, to) in &moved {
+        crate::io::rename(via, to).map_err(|e| IoError::os(to, e))?;
+    }
+    let mut rebuilt = Vec::new();
+    for (k, (_, src)) in all.iter().enumerate() {
+        if let Source::Folder(name) = src {
+            let folder = case.dir.join(name);
+            let (mut ps, _, _) = read_state(&folder, &case.sph.cloud)?;
+            // the pressure is output, not state: read back for the frame as it was written
+            let p = folder.join("lagrangian").join(&case.sph.cloud).join("p");
+            if p.is_file() {
+                let p = ff::read_scalar_field(&p)?;
+                if p.len() == ps.len() {
+                    ps.p = p;
+                }
+            }
+            write_particle_frame(&series.frame_path(k), &ps)?;
+            rebuilt.push(name.clone());
+        }
+    }
+    series.frames = all
+        .iter()
+        .enumerate()
+        .map(|(k, (t, _))| crate::io::series::Frame {
+            file: series.frame_name(k),
+            time: *t,
+        })
+        .collect();
+    series.write()?;
+    progress.line(&format!(
+        "Rebuilt VTK/particles.vtu.series: {} frame(s) written from time folders ({}), {} renumbered",
+        rebuilt.len(),
+        rebuilt.join(" "),
+        moved.len()
+    ));
+    Ok(series)
 }
 
 /// Reads the particle state and `(time, step index)` of a time folder.
@@ -204,19 +355,78 @@ struct Writer<'a> {
     written: Vec<String>,
     last_name: Option<String>,
     first_folder: Option<String>,
+    /// `timePrecision`, raised (and kept, as OpenFOAM keeps it) when a name would repeat.
+    precision: usize,
+    /// The run control in force (controlDict may be re-read during the run).
+    control: Control,
+}
+
+/// The VTU frame of a particle state (the particle series' point data).
+fn write_particle_frame(path: &Path, ps: &ParticleSet) -> Result<()> {
+    write_particles_vtu(
+        path,
+        &ps.x,
+        vec![
+            PointArray::Vector("velocity", flatten(&ps.v)),
+            PointArray::Scalar("density", ps.rho.clone()),
+            PointArray::Scalar("pressure", ps.p.clone()),
+            PointArray::Int("id", ps.id.iter().map(|&i| i as i32).collect()),
+        ],
+    )?;
+    Ok(())
+}
+
+/// The time a folder's `uniform/time` records, `None` when it has none (not a time folder).
+fn folder_time(folder: &Path) -> Option<f64> {
+    let ut = foam::read_file(&folder.join("uniform/time")).ok()?;
+    ut.scalar("value").ok()
 }
 
 impl Writer<'_> {
-    /// Writes the time folder (under a temporary name, then renamed) and the VTU frame.
-    fn write(&mut self, stepper: &dyn Stepper, t: f64, step: u64, dt: f64) -> Result<String> {
-        let c = &self.case.control;
-        let mut prec = c.time_precision;
-        let mut name = time_name(t, prec);
-        // like OpenFOAM, raise the precision when two write times would share a name
-        while Some(&name) == self.last_name.as_ref() && prec < 17 {
-            prec += 1;
-            name = time_name(t, prec);
+    /// The folder name of write time `t`: `timePrecision` digits, raised while the name
+    /// equals the previous write's or names a folder that holds another time (a start folder,
+    /// an earlier run's), so no write ever replaces a folder of another time. OpenFOAM keeps a
+    /// raised precision for the rest of the run, and so does this.
+    fn name_for(&mut self, t: f64, progress: &Progress) -> Result<String> {
+        let start = self.precision;
+        loop {
+            let name = time_name(t, self.precision);
+            let folder = self.case.dir.join(&name);
+            let clash = Some(&name) == self.last_name.as_ref()
+                || (folder.exists() && !folder_time(&folder).is_some_and(|ft| same_time(ft, t)));
+            if !clash {
+                if self.precision > start {
+                    progress.line(&format!(
+                        "Increased the timePrecision from {start} to {} to distinguish the time folder of t = {t:e} s from an existing one",
+                        self.precision
+                    ));
+                }
+                return Ok(name);
+            }
+            if self.precision >= 17 {
+                // 17 digits tell any two f64 apart: what is left is a folder that is not a
+                // time folder (no uniform/time); never delete what this program did not write
+                return Err(Error::Setup(format!(
+                    "{}: a folder named {name} exists and is not a time folder of t = {t} s (its uniform/time is missing or holds another time); move it away",
+                    folder.display()
+                )));
+            }
+            self.precision += 1;
         }
+    }
+
+    /// Writes the time folder (under a temporary name, flushed to the disk, then renamed) and
+    /// the VTU frame.
+    fn write(
+        &mut self,
+        stepper: &dyn Stepper,
+        t: f64,
+        step: u64,
+        dt: f64,
+        progress: &Progress,
+    ) -> Result<String> {
+        let name = self.name_for(t, progress)?;
+        let fmt = self.control.write_format;
         let dir = &self.case.dir;
         let cloud = &self.case.sph.cloud;
         let ps = stepper.particles();
@@ -224,7 +434,6 @@ impl Writer<'_> {
         let _ = fs::remove_dir_all(&tmp);
         let lag = tmp.join("lagrangian").join(cloud);
         let loc = format!("{name}/lagrangian/{cloud}");
-        let fmt = c.write_format;
         ff::write_positions(&lag.join("positions"), &loc, &ps.x)?;
         ff::write_field(&lag.join("U"), &loc, "U", fmt, &ps.v)?;
         ff::write_field(&lag.join("rho"), &loc, "rho", fmt, &ps.rho)?;
@@ -242,29 +451,31 @@ impl Writer<'_> {
             step,
             dt,
         )?;
+        // the files are on the disk (write_atomic); their folders' entries must be too before
+        // the rename publishes the folder
+        for d in [tmp.join("lagrangian"), tmp.join("uniform"), tmp.clone()] {
+            crate::io::sync_dir(&d)?;
+        }
         let fin = dir.join(&name);
         if fin.exists() {
+            // the same time written again (a re-run): the old folder stays whole until the new
+            // one is in place; a kill between the two renames leaves `.name.old`, which the
+            // next start puts back (recover_interrupted_writes)
             let old = dir.join(format!(".{name}.old"));
             let _ = fs::remove_dir_all(&old);
-            fs::rename(&fin, &old).map_err(|e| IoError::os(&fin, e))?;
-            fs::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
+            crate::io::rename(&fin, &old).map_err(|e| IoError::os(&fin, e))?;
+            crate::io::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
+            crate::io::sync_dir(dir)?;
             let _ = fs::remove_dir_all(&old);
         } else {
-            fs::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
+            crate::io::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
+            crate::io::sync_dir(dir)?;
         }
-        // VTU frame and the two series indices
+        // VTU frame and the two series indices; a kill before the index is rewritten leaves
+        // a folder without its frame, which the next start rebuilds (rebuild_series)
         let index = self.series.frames.iter().filter(|f| f.time < t).count();
         let file = self.series.frame_name(index);
-        write_particles_vtu(
-            &self.series.frame_path(index),
-            &ps.x,
-            vec![
-                PointArray::Vector("velocity", flatten(&ps.v)),
-                PointArray::Scalar("density", ps.rho.clone()),
-                PointArray::Scalar("pressure", ps.p.clone()),
-                PointArray::Int("id", ps.id.iter().map(|&i| i as i32).collect()),
-            ],
-        )?;
+        write_particle_frame(&self.series.frame_path(index), ps)?;
         self.series.push(file, t)?;
         self.purge()?;
         self.last_name = Some(name.clone());
@@ -274,7 +485,7 @@ impl Writer<'_> {
 
     /// `purgeWrite N`: keep the N newest time folders (never the first one of the case).
     fn purge(&self) -> Result<()> {
-        let keep = self.case.control.purge_write;
+        let keep = self.control.purge_write;
         if keep == 0 {
             return Ok(());
         }
@@ -296,7 +507,8 @@ impl Writer<'_> {
 /// The `probes` function objects (one file per field, a row per step) and the `forces` ones
 /// (`force.dat`, `moment.dat`).
 struct ProbeFiles {
-    probes: Vec<(Vec<Vec3>, u64, Vec<(String, std::io::BufWriter<fs::File>)>)>,
+    root: std::path::PathBuf,
+    probes: Vec<(Vec<Vec3>, u64, Vec<(String, RecordFile)>)>,
     forces: Vec<ForceFiles>,
     heights: Vec<HeightFile>,
     precision: usize,
@@ -313,7 +525,7 @@ struct HeightFile {
     floor: Real,
     top: Real,
     ds: Real,
-    w: std::io::BufWriter<fs::File>,
+    w: RecordFile,
 }
 
 /// One `forces` function object's files: the summed solids (index into `Stepper::loads`),
@@ -322,8 +534,84 @@ struct ForceFiles {
     solids: Vec<usize>,
     cofr: Vec3,
     every: u64,
-    force: std::io::BufWriter<fs::File>,
-    moment: std::io::BufWriter<fs::File>,
+    force: RecordFile,
+    moment: RecordFile,
+}
+
+/// A function object's output file, written in whole rows: rows collect in memory and reach
+/// the file at each write time (or every MiB), and a write that fails (a full disk, a size
+/// limit) is cut back to the last whole row. A new run writes to `.NAME.tmp` and renames it
+/// onto `NAME` at its first write time, so a run that fails before that keeps the previous
+/// run's history; a run that ends or is killed later loses at most the rows since its last
+/// write time, as its time folders do.
+struct RecordFile {
+    path: std::path::PathBuf,
+    tmp: std::path::PathBuf,
+    file: fs::File,
+    rows: Vec<u8>,
+    written: u64,
+    published: bool,
+}
+
+impl RecordFile {
+    fn create(path: &Path) -> Result<Self> {
+        let tmp = crate::io::temp_path(path);
+        let file = fs::File::create(&tmp).map_err(|e| IoError::os(&tmp, e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            tmp,
+            file,
+            rows: Vec::new(),
+            written: 0,
+            published: false,
+        })
+    }
+
+    /// Moves the collected rows to the file; the first call also publishes it.
+    fn commit(&mut self) -> std::io::Result<()> {
+        if !self.rows.is_empty() {
+            if let Err(e) = self.file.write_all(&self.rows) {
+                // a partial row would read as a corrupt record: cut back to the last whole one
+                let _ = self.file.set_len(self.written);
+                return Err(e);
+            }
+            self.written += self.rows.len() as u64;
+            self.rows.clear();
+        }
+        if !self.published {
+            self.file.sync_all()?;
+            crate::io::rename(&self.tmp, &self.path)?;
+            self.published = true;
+        }
+        Ok(())
+    }
+
+    /// Commits once the rows collected pass a MiB (a long interval between write times).
+    fn commit_if_large(&mut self) -> std::io::Result<()> {
+        if self.published && self.rows.len() > 1 << 20 {
+            self.commit()?;
+        }
+        Ok(())
+    }
+}
+
+impl Write for RecordFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.rows.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.commit()
+    }
+}
+
+impl Drop for RecordFile {
+    fn drop(&mut self) {
+        if !self.published {
+            // the run failed before its first write time: the previous history stays
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// `postProcessing/<name>/<startTime>/`, created.
@@ -341,8 +629,7 @@ impl ProbeFiles {
             let mut files = Vec::new();
             for f in &pr.fields {
                 let path = dir.join(f);
-                let file = fs::File::create(&path).map_err(|e| IoError::os(&path, e))?;
-                let mut w = std::io::BufWriter::new(file);
+                let mut w = RecordFile::create(&path)?;
                 let io = |e| IoError::os(&path, e);
                 for (k, x) in pr.locations.iter().enumerate() {
                     writeln!(w, "# Probe {k} ({} {} {})", x.x, x.y, x.z).map_err(io)?;
@@ -370,10 +657,9 @@ impl ProbeFiles {
                         .map_or(0, |k| k + 1)
                 })
                 .collect();
-            let open = |file: &str, what: &str| -> Result<std::io::BufWriter<fs::File>> {
+            let open = |file: &str, what: &str| -> Result<RecordFile> {
                 let path = dir.join(file);
-                let f = fs::File::create(&path).map_err(|e| IoError::os(&path, e))?;
-                let mut w = std::io::BufWriter::new(f);
+                let mut w = RecordFile::create(&path)?;
                 let c = fo.cofr;
                 writeln!(
                     w,
@@ -417,8 +703,7 @@ impl ProbeFiles {
         for fo in &case.control.heights {
             let dir = function_dir(case, &fo.name, start_name)?;
             let path = dir.join("height.dat");
-            let f = fs::File::create(&path).map_err(|e| IoError::os(&path, e))?;
-            let mut w = std::io::BufWriter::new(f);
+            let mut w = RecordFile::create(&path)?;
             let io = |e| IoError::os(&path, e);
             writeln!(
                 w,
@@ -444,6 +729,7 @@ impl ProbeFiles {
             });
         }
         Ok(Self {
+            root: case.dir.join("postProcessing"),
             probes,
             forces,
             heights,
@@ -554,29 +840,117 @@ impl ProbeFiles {
         Ok(())
     }
 
-    fn flush(&mut self) -> std::io::Result<()> {
+    /// Samples at step `step` (rows in memory; to the files once they pass a MiB).
+    fn record(&mut self, stepper: &dyn Stepper, t: f64, step: u64) -> Result<()> {
+        // rows go to memory first: only a commit touches the disk
+        self.sample(stepper, t, step)
+            .map_err(|e| IoError::os(&self.root, e))?;
+        self.each(RecordFile::commit_if_large)
+    }
+
+    /// Commits every file's rows (at a write time).
+    fn flush(&mut self) -> Result<()> {
+        self.each(RecordFile::commit)
+    }
+
+    fn each(&mut self, mut f: impl FnMut(&mut RecordFile) -> std::io::Result<()>) -> Result<()> {
+        let mut all: Vec<&mut RecordFile> = Vec::new();
         for (_, _, files) in &mut self.probes {
-            for (_, w) in files {
-                w.flush()?;
-            }
+            all.extend(files.iter_mut().map(|(_, w)| w));
         }
-        for f in &mut self.forces {
-            f.force.flush()?;
-            f.moment.flush()?;
+        for fo in &mut self.forces {
+            all.push(&mut fo.force);
+            all.push(&mut fo.moment);
         }
-        for h in &mut self.heights {
-            h.w.flush()?;
+        all.extend(self.heights.iter_mut().map(|h| &mut h.w));
+        for w in all {
+            f(w).map_err(|e| IoError::os(&w.path, e))?;
         }
         Ok(())
     }
 }
 
+/// Removes the unpublished files of killed runs' function objects
+/// (`postProcessing/<name>/<start>/.FILE.tmp`).
+fn remove_function_temporaries(case: &Case) {
+    let c = &case.control;
+    let names = c
+        .probes
+        .iter()
+        .map(|p| &p.name)
+        .chain(c.forces.iter().map(|f| &f.name))
+        .chain(c.heights.iter().map(|h| &h.name));
+    for name in names {
+        let Ok(starts) = fs::read_dir(case.dir.join("postProcessing").join(name)) else {
+            continue;
+        };
+        for start in starts.flatten() {
+            let Ok(files) = fs::read_dir(start.path()) else {
+                continue;
+            };
+            for f in files.flatten() {
+                let n = f.file_name().to_string_lossy().into_owned();
+                if n.starts_with('.') && n.ends_with(".tmp") {
+                    let _ = fs::remove_file(f.path());
+                }
+            }
+        }
+    }
+}
+
+/// Why a run stopped before its end time.
+#[derive(Debug, Clone, Copy)]
+enum Stopped {
+    /// `stopAt` in controlDict.
+    StopAt(StopAt),
+    /// SIGINT or SIGTERM (the number).
+    Signal(i32),
+}
+
+/// The modification time of a file (`None` when it cannot be read).
+fn modified(path: &Path) -> Option<std::time::SystemTime> {
+    fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// Refuses a step that cannot make progress: not a positive finite number, too small to change
+/// `t` in f64, or (at the first step of a run) so small that the run would need more than a
+/// billion steps, which a parameter far out of range (a speed of sound of 1e20 m/s) causes.
+fn check_step(dt: f64, t: f64, end: f64, first: bool) -> Result<()> {
+    let why = if !(dt.is_finite() && dt > 0.0) {
+        Some(format!("the time step is {dt:e} s"))
+    } else if t + dt <= t {
+        Some(format!(
+            "the time step {dt:e} s does not change t = {t:e} s in double precision"
+        ))
+    } else if first && (end - t) / dt > 1e9 {
+        Some(format!(
+            "the time step {dt:e} s would need {:.1e} steps to reach endTime {end} s",
+            (end - t) / dt
+        ))
+    } else {
+        None
+    };
+    match why {
+        Some(w) => Err(Error::Setup(format!(
+            "{w}: check soundSpeed (or k) in system/sphDict and deltaT, maxDeltaT in system/controlDict"
+        ))),
+        None => Ok(()),
+    }
+}
+
 fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     let c = &case.control;
-    let setup = case.solver_setup();
+    let mut setup = case.solver_setup();
     let cloud = case.sph.cloud.clone();
     let progress = Progress::new(1000, opts.quiet);
 
+    // what a kill between two renames left is put back first
+    for name in recover_interrupted_writes(&case.dir)? {
+        progress.line(&format!(
+            "Restored time folder {name} (an earlier run stopped while replacing it)"
+        ));
+    }
+    remove_function_temporaries(case);
     // starting state: a time folder (restart) or a fresh seeding
     let folders = time_folders(&case.dir, &cloud)?;
     let start_folder = match c.start_from {
@@ -584,7 +958,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         StartFrom::FirstTime => folders.first().cloned(),
         StartFrom::StartTime => folders
             .iter()
-            .find(|(t, _)| (t - c.start_time).abs() <= 1e-12 * c.start_time.abs().max(1.0))
+            .find(|(t, _)| same_time(*t, c.start_time))
             .cloned(),
     };
     let (particles, mut t, mut step, restarted, start_name) = match &start_folder {
@@ -626,7 +1000,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
 
     let vtk_dir = case.dir.join("VTK");
     let series = if restarted {
-        Series::resume(&vtk_dir, "particles", "vtu", t)?
+        rebuild_series(case, &folders, t, &progress)?
     } else {
         Series::new(&vtk_dir, "particles", "vtu")
     };
@@ -635,6 +1009,8 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         series,
         written: Vec::new(),
         last_name: None,
+        precision: c.time_precision,
+        control: c.clone(),
         first_folder: Some(
             folders
                 .first()
@@ -681,36 +1057,43 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     }
     stepper.compute();
     if !restarted {
-        writer.write(stepper.as_ref(), t, step, c.delta_t)?;
+        writer.write(stepper.as_ref(), t, step, c.delta_t, &progress)?;
     }
     let t_start = t;
     let step_start = step;
-    let end = c.end_time;
-    let eps_t = 1e-9 * c.write_interval.min(c.delta_t);
-    let interval = c.write_interval;
+    // the run control as it stands: controlDict may change under a running case
+    let mut ctl = c.clone();
+    let dict_path = case.dir.join("system/controlDict");
+    let mut dict_stamp = modified(&dict_path);
     let mut warned = false;
     let loop_start = std::time::Instant::now();
     let mut last_report = (loop_start, step);
     let mut last_stats = (0u64, 0u64, 0u64);
+    let mut stopped: Option<Stopped> = None;
 
-    while t < end - eps_t {
-        probes
-            .sample(stepper.as_ref(), t, step)
-            .map_err(|e| IoError::os(&case.dir.join("postProcessing"), e))?;
+    loop {
+        let end = ctl.end_time;
+        let interval = ctl.write_interval;
+        let eps_t = 1e-9 * interval.min(ctl.delta_t);
+        if t >= end - eps_t {
+            break;
+        }
+        probes.record(stepper.as_ref(), t, step)?;
         let (v_max, a_max) = stepper.extremes();
         let stable = setup.limits.stable_dt(v_max, a_max);
-        let mut dt = if c.adjust_time_step {
-            stable.min(c.max_delta_t)
+        let mut dt = if ctl.adjust_time_step {
+            stable.min(ctl.max_delta_t)
         } else {
-            c.delta_t
+            ctl.delta_t
         };
-        if !c.adjust_time_step && dt > stable * 1.5 && !warned {
+        if !ctl.adjust_time_step && dt > stable * 1.5 && !warned {
             warned = true;
-            progress.line(&format!("Warning: deltaT {dt:.3e} s exceeds the stable step {stable:.3e} s (maxCo {}); consider adjustTimeStep yes", c.max_co));
+            progress.line(&format!("Warning: deltaT {dt:.3e} s exceeds the stable step {stable:.3e} s (maxCo {}); consider adjustTimeStep yes", ctl.max_co));
         }
+        check_step(dt, t, end, step == step_start)?;
         // the next target time: a write time for adjustableRunTime, else the end time
         let mut target = end;
-        if c.write_control == WriteControl::AdjustableRunTime {
+        if ctl.write_control == WriteControl::AdjustableRunTime {
             let k = ((t + eps_t) / interval).floor() + 1.0;
             target = target.min(k * interval);
         }
@@ -721,23 +1104,68 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         t = if lands { target } else { t + dt };
         stepper.compute();
 
-        let due = match c.write_control {
+        // run control: a changed controlDict (runTimeModifiable), stopAt, a signal
+        if ctl.run_time_modifiable {
+            let now = modified(&dict_path);
+            if now != dict_stamp {
+                dict_stamp = now;
+                match foam::read_file(&dict_path)
+                    .and_then(|d| crate::case::control::Control::from_dict(&d))
+                {
+                    Ok(new) => {
+                        progress.line(&format!(
+                            "Re-read system/controlDict at t = {}: endTime {}, writeInterval {}, stopAt {}",
+                            format_g(t, 6),
+                            new.end_time,
+                            new.write_interval,
+                            new.stop_at.name()
+                        ));
+                        ctl = new.runtime_update_of(&ctl);
+                        setup.limits.max_co = ctl.max_co;
+                        writer.control = ctl.clone();
+                    }
+                    Err(e) => progress.line(&format!(
+                        "Warning: system/controlDict changed but cannot be used ({e}); the run goes on with the settings it had"
+                    )),
+                }
+            }
+        }
+        let signal = opts
+            .stop
+            .as_ref()
+            .map(|s| s.load(std::sync::atomic::Ordering::SeqCst))
+            .filter(|&s| s != 0);
+        let end = ctl.end_time;
+        let interval = ctl.write_interval;
+        let eps_t = 1e-9 * interval.min(ctl.delta_t);
+        let regular = match ctl.write_control {
             WriteControl::TimeStep => step % (interval as u64) == 0,
             WriteControl::RunTime | WriteControl::AdjustableRunTime => {
                 let k_prev = ((t - dt + eps_t) / interval).floor();
                 let k_now = ((t + eps_t) / interval).floor();
                 k_now > k_prev
             }
-        } || t >= end - eps_t;
+        };
+        let at_end = t >= end - eps_t;
+        stopped = match (signal, ctl.stop_at) {
+            (Some(sig), _) => Some(Stopped::Signal(sig as i32)),
+            (None, StopAt::WriteNow | StopAt::NoWriteNow) => Some(Stopped::StopAt(ctl.stop_at)),
+            (None, StopAt::NextWrite) if regular => Some(Stopped::StopAt(ctl.stop_at)),
+            _ => None,
+        };
+        let due = regular
+            || at_end
+            || matches!(
+                stopped,
+                Some(Stopped::Signal(_)) | Some(Stopped::StopAt(StopAt::WriteNow))
+            );
         if due {
-            let name = writer.write(stepper.as_ref(), t, step, dt)?;
-            probes
-                .flush()
-                .map_err(|e| IoError::os(&case.dir.join("postProcessing"), e))?;
+            let name = writer.write(stepper.as_ref(), t, step, dt, &progress)?;
+            probes.flush()?;
             let el = loop_start.elapsed().as_secs_f64();
             let sps = (step - step_start) as f64 / el.max(1e-9);
             let left = if t > t_start {
-                el * (end - t) / (t - t_start)
+                el * (end - t).max(0.0) / (t - t_start)
             } else {
                 0.0
             };
@@ -762,6 +1190,9 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
                 sps * n as f64
             ));
         }
+        if stopped.is_some() {
+            break;
+        }
         let now = std::time::Instant::now();
         if now.duration_since(last_report.0).as_millis() > 200 {
             let sps =
@@ -780,14 +1211,30 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     }
     // the state at the end time is sampled too (the loop samples at the start of each step)
     if step > step_start {
-        probes
-            .sample(stepper.as_ref(), t, step)
-            .map_err(|e| IoError::os(&case.dir.join("postProcessing"), e))?;
+        probes.record(stepper.as_ref(), t, step)?;
     }
-    probes
-        .flush()
-        .map_err(|e| IoError::os(&case.dir.join("postProcessing"), e))?;
+    probes.flush()?;
     progress.finish();
+    match stopped {
+        Some(Stopped::Signal(signal)) => {
+            return Err(Error::Interrupted {
+                signal,
+                time: t,
+                step,
+                folder: writer.written.last().cloned().unwrap_or_default(),
+            })
+        }
+        Some(Stopped::StopAt(how)) => progress.line(&format!(
+            "Stopped at t = {} s, step {step} (stopAt {} in system/controlDict){}",
+            format_g(t, 6),
+            how.name(),
+            match writer.written.last() {
+                Some(f) => format!("; last time folder {f}"),
+                None => String::new(),
+            }
+        )),
+        None => {}
+    }
     let wall = loop_start.elapsed().as_secs_f64();
     let steps = step - step_start;
     Ok(SolveSummary {

@@ -4,6 +4,7 @@
 use super::progress::Progress;
 use crate::case::foam;
 use crate::case::surface_dict::SurfaceSettings;
+use crate::case::time_name::same_time;
 use crate::case::Case;
 use crate::error::{Error, Result};
 use crate::io::foam_fields as ff;
@@ -92,31 +93,52 @@ struct Frame {
     v: Option<Vec<Vec3>>,
 }
 
-fn in_spec(t: f64, name: &str, spec: &str) -> bool {
-    spec.split(',').any(|part| {
-        let part = part.trim();
-        match part.split_once(':') {
-            Some((a, b)) => {
-                let lo = if a.is_empty() {
-                    f64::MIN
-                } else {
-                    a.parse().unwrap_or(f64::MAX)
-                };
-                let hi = if b.is_empty() {
-                    f64::MAX
-                } else {
-                    b.parse().unwrap_or(f64::MIN)
-                };
-                t >= lo - 1e-12 && t <= hi + 1e-12
+/// One part of a `-time` selection: a time, or a closed range with open ends allowed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum TimePart {
+    At(f64),
+    Range(f64, f64),
+}
+
+/// Parses OpenFOAM's `-time` syntax: `T`, `T1:T2`, `:T`, `T:`, comma-separated.
+fn parse_time_spec(spec: &str) -> Result<Vec<TimePart>> {
+    let bad = |part: &str, what: &str| {
+        Error::Usage(format!(
+            "-time '{spec}': {what} '{part}'; expected a time T, a range T1:T2, :T or T:, or a comma-separated list of these"
+        ))
+    };
+    let time = |part: &str, x: &str| -> Result<f64> {
+        crate::app::solve::parse_time_name(x.trim()).ok_or_else(|| bad(part, "not a time in"))
+    };
+    spec.split(',')
+        .map(|part| {
+            let part = part.trim();
+            if part.is_empty() {
+                return Err(bad(part, "an empty part"));
             }
-            None => {
-                part == name
-                    || part
-                        .parse::<f64>()
-                        .map(|v| (v - t).abs() <= 1e-12 * t.abs().max(1.0))
-                        .unwrap_or(false)
-            }
-        }
+            Ok(match part.split_once(':') {
+                Some((a, b)) => TimePart::Range(
+                    if a.trim().is_empty() {
+                        f64::MIN
+                    } else {
+                        time(part, a)?
+                    },
+                    if b.trim().is_empty() {
+                        f64::MAX
+                    } else {
+                        time(part, b)?
+                    },
+                ),
+                None => TimePart::At(time(part, part)?),
+            })
+        })
+        .collect()
+}
+
+fn in_spec(t: f64, parts: &[TimePart]) -> bool {
+    parts.iter().any(|p| match *p {
+        TimePart::Range(lo, hi) => (t >= lo && t <= hi) || same_time(t, lo) || same_time(t, hi),
+        TimePart::At(v) => same_time(t, v),
     })
 }
 
@@ -125,7 +147,48 @@ pub fn run_surface(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> 
     super::with_threads(opts.threads, || surface_impl(dir, opts))
 }
 
+/// The command-line numbers, checked before anything is read or written.
+fn check_options(opts: &SurfaceOptions) -> Result<()> {
+    let rho = crate::case::physical::PARAMS[0].range;
+    let checks = [
+        (
+            "--rho0",
+            opts.rho0,
+            rho.check(opts.rho0.unwrap_or(1000.0))
+                .map(|w| format!("{w} kg/m^3")),
+        ),
+        (
+            "--spacing",
+            opts.spacing,
+            crate::registry::Range::Positive
+                .check(opts.spacing.unwrap_or(1.0))
+                .map(|w| format!("{w} m")),
+        ),
+        (
+            "--cell-size",
+            opts.cell_size,
+            crate::registry::Range::Positive
+                .check(opts.cell_size.unwrap_or(1.0))
+                .map(|w| format!("{w} (a multiple of the particle spacing)")),
+        ),
+    ];
+    for (flag, v, bad) in checks {
+        if let (Some(v), Some(want)) = (v, bad) {
+            return Err(Error::Usage(format!("{flag} must be {want}, found {v}")));
+        }
+    }
+    if let Some(n) = &opts.name {
+        if let Some(why) = crate::case::names::component_error(n) {
+            return Err(Error::Usage(format!(
+                "--name becomes a file name, so it must be a single name without folders: {why}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
+    check_options(opts)?;
     let started = std::time::Instant::now();
     // inputs, spacing, density and output folder
     let (frames_meta, spacing, rho0, out_dir, dict): (
@@ -176,31 +239,56 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
         // number each surface frame like the particle frame of the same time, so that
         // surface_N and particles_N always match (also after purgeWrite)
         let particle_series = Series::resume(&dir.join("VTK"), "particles", "vtu", f64::MAX)?;
-        let index_of = |k: usize, t: f64| {
+        let frame_index = |t: f64| -> Option<usize> {
             particle_series
                 .frames
                 .iter()
-                .find(|f| (f.time - t).abs() <= 1e-12 * t.abs().max(1.0))
+                .find(|f| same_time(f.time, t))
                 .and_then(|f| {
                     f.file
-                        .trim_start_matches("particles_")
-                        .trim_end_matches(".vtu")
+                        .strip_prefix("particles_")?
+                        .strip_suffix(".vtu")?
                         .parse()
                         .ok()
                 })
-                .unwrap_or(k)
+        };
+        // a time folder without a particle frame (a run killed before indexing it, not yet
+        // restarted) is numbered after every indexed frame, in time order over all folders,
+        // so that no two times share a number whatever -time selects
+        let mut next = particle_series
+            .frames
+            .iter()
+            .filter_map(|f| frame_index(f.time))
+            .max()
+            .map_or(0, |m| m + 1);
+        let indices: Vec<usize> = folders
+            .iter()
+            .map(|(t, name)| {
+                frame_index(*t).unwrap_or_else(|| {
+                    next += 1;
+                    eprintln!(
+                        "sph-surface: warning: time folder {name} has no frame in VTK/particles.vtu.series (an interrupted sph-solve; its next start rebuilds it); its surface is numbered {}",
+                        next - 1
+                    );
+                    next - 1
+                })
+            })
+            .collect();
+        let spec = match &opts.times {
+            TimeSelect::Spec(s) => parse_time_spec(s)?,
+            _ => Vec::new(),
         };
         let selected: Vec<(usize, f64, PathBuf)> = folders
             .iter()
             .enumerate()
-            .filter(|(k, (t, name))| match &opts.times {
+            .filter(|(k, (t, _))| match &opts.times {
                 TimeSelect::All => true,
                 TimeSelect::Latest => *k + 1 == folders.len(),
-                TimeSelect::Spec(s) => in_spec(*t, name, s),
+                TimeSelect::Spec(_) => in_spec(*t, &spec),
             })
             .map(|(k, (t, name))| {
                 (
-                    index_of(k, *t),
+                    indices[k],
                     *t,
                     dir.join(name).join("lagrangian").join(&case.sph.cloud),
                 )
@@ -208,8 +296,13 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
             .collect();
         if selected.is_empty() {
             return Err(Error::Usage(format!(
-                "no time folder of {} matches the time selection",
-                dir.display()
+                "no time folder of {} matches the time selection; the times are: {}",
+                dir.display(),
+                folders
+                    .iter()
+                    .map(|(_, n)| n.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" ")
             )));
         }
         let d = dir.join("system/surfaceDict");
@@ -251,13 +344,6 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
             )));
         }
         settings.params.iso_value = i as Real;
-    }
-    if let Some(c) = opts.cell_size {
-        if !(c > 0.0 && c.is_finite()) {
-            return Err(Error::Usage(format!(
-                "--cell-size must be a positive multiple of the particle spacing, found {c}"
-            )));
-        }
     }
     if let Some(n) = &opts.name {
         settings.name = n.clone();

@@ -1,8 +1,12 @@
 //! `sph-solve CASE`: run an SPH case to its endTime. Thin: parse arguments, call the library.
 
 use clap::Parser;
+use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::flag;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::Arc;
 
 /// Simulate water with SPH in an OpenFOAM-style case directory.
 #[derive(Parser, Debug)]
@@ -37,9 +41,22 @@ fn main() -> ExitCode {
         );
         return ExitCode::SUCCESS;
     }
+    // SIGINT/SIGTERM: the first one asks the run to finish its step and write a time folder;
+    // a second one ends the process at once (status 1), as users expect of Ctrl-C twice
+    let stop = Arc::new(AtomicUsize::new(0));
+    let asked = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        let armed = flag::register_conditional_shutdown(sig, 1, Arc::clone(&asked))
+            .and_then(|_| flag::register(sig, Arc::clone(&asked)))
+            .and_then(|_| flag::register_usize(sig, Arc::clone(&stop), sig as usize));
+        if let Err(e) = armed {
+            eprintln!("sph-solve: warning: cannot handle signal {sig}: {e}");
+        }
+    }
     let opts = sphwater::app::SolveOptions {
         threads: args.threads,
         quiet: args.quiet,
+        stop: Some(stop),
     };
     match sphwater::app::run_solve(&args.case, &opts) {
         Ok(summary) => {
@@ -47,6 +64,11 @@ fn main() -> ExitCode {
                 println!("{summary}");
             }
             ExitCode::SUCCESS
+        }
+        Err(e @ sphwater::Error::Interrupted { signal, .. }) => {
+            eprintln!("sph-solve: {e}");
+            // the shell's convention for a process ended by a signal
+            ExitCode::from((128 + signal.clamp(0, 127)) as u8)
         }
         Err(e) => {
             eprintln!("sph-solve: error: {e}");

@@ -16,6 +16,32 @@ pub enum StartFrom {
     FirstTime,
 }
 
+/// `stopAt`: when the run stops (OpenFOAM's meanings). With `runTimeModifiable yes` a
+/// running case reads a changed controlDict at the next step, so these stop or extend it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopAt {
+    /// At `endTime`.
+    EndTime,
+    /// After the current step, writing a time folder.
+    WriteNow,
+    /// After the current step, without writing.
+    NoWriteNow,
+    /// At the next regular write time.
+    NextWrite,
+}
+
+impl StopAt {
+    /// The controlDict word.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopAt::EndTime => "endTime",
+            StopAt::WriteNow => "writeNow",
+            StopAt::NoWriteNow => "noWriteNow",
+            StopAt::NextWrite => "nextWrite",
+        }
+    }
+}
+
 /// `writeControl`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WriteControl {
@@ -104,6 +130,10 @@ pub struct Control {
     pub start_from: StartFrom,
     /// `startTime` [s]
     pub start_time: f64,
+    /// `stopAt`
+    pub stop_at: StopAt,
+    /// `runTimeModifiable`: re-read controlDict when it changes during the run (default yes)
+    pub run_time_modifiable: bool,
     /// `endTime` [s]
     pub end_time: f64,
     /// `deltaT` [s]: the fixed step (unused when `adjustTimeStep yes`: the step is then
@@ -160,6 +190,22 @@ pub const KEYS: &[&str] = &[
 ];
 
 impl Control {
+    /// The settings a running case takes from a re-read controlDict: everything but where the
+    /// run started (`startFrom`, `startTime`), the time-folder names' precision, whether it
+    /// re-reads at all, and the function objects, whose files are open (those apply at the
+    /// next start).
+    pub fn runtime_update_of(self, running: &Control) -> Control {
+        Control {
+            start_from: running.start_from,
+            start_time: running.start_time,
+            time_precision: running.time_precision,
+            probes: running.probes.clone(),
+            forces: running.forces.clone(),
+            heights: running.heights.clone(),
+            ..self
+        }
+    }
+
     /// Reads and validates a parsed controlDict.
     pub fn from_dict(d: &Dict) -> Result<Self, FoamError> {
         d.check_keys(KEYS)?;
@@ -174,15 +220,20 @@ impl Control {
                 ))
             }
         };
-        match d.word_or("stopAt", "endTime")? {
-            "endTime" => {}
+        let stop_at = match d.word_or("stopAt", "endTime")? {
+            "endTime" => StopAt::EndTime,
+            "writeNow" => StopAt::WriteNow,
+            "noWriteNow" => StopAt::NoWriteNow,
+            "nextWrite" => StopAt::NextWrite,
             other => {
                 return Err(d.error_at(
                     "stopAt",
-                    format!("unsupported stopAt '{other}'; valid: endTime"),
+                    format!(
+                        "unknown stopAt '{other}'; valid: endTime, writeNow, noWriteNow, nextWrite"
+                    ),
                 ))
             }
-        }
+        };
         let write_control = match d.word_or("writeControl", "timeStep")? {
             "timeStep" => WriteControl::TimeStep,
             "runTime" => WriteControl::RunTime,
@@ -211,6 +262,13 @@ impl Control {
                 Ok(v)
             } else {
                 Err(d.error_at(key, format!("'{key}' must be a positive number, found {v}")))
+            }
+        };
+        // an f64 has 17 significant digits: more would print noise, fewer than 1 nothing
+        let digits = |key: &str| -> Result<usize, FoamError> {
+            match d.integer_or(key, 6)? {
+                v @ 1..=17 => Ok(v as usize),
+                v => Err(d.error_at(key, format!("{key} must be 1 to 17 digits, found {v}"))),
             }
         };
         let start_time = d.scalar_or("startTime", 0.0)?;
@@ -252,6 +310,12 @@ impl Control {
                 let crate::case::foam::Value::Dict(f) = &e.value else {
                     return Err(funcs.error_at(&e.key, "expected a function-object dictionary"));
                 };
+                if let Some(why) = super::names::component_error(&e.key) {
+                    return Err(funcs.error_at(
+                        &e.key,
+                        format!("a function object's name becomes the folder postProcessing/<name>, so it must be a single name without folders: {why}"),
+                    ));
+                }
                 match f.word("type")? {
                     "probes" => {
                         if !function_enabled(f, &["fields", "probeLocations"])? {
@@ -331,14 +395,16 @@ impl Control {
         Ok(Self {
             start_from,
             start_time,
+            stop_at,
+            run_time_modifiable: d.boolean_or("runTimeModifiable", true)?,
             end_time,
             delta_t,
             write_control,
             write_interval,
             purge_write: purge as usize,
             write_format,
-            write_precision: d.integer_or("writePrecision", 6)?.clamp(1, 17) as usize,
-            time_precision: d.integer_or("timePrecision", 6)?.clamp(1, 17) as usize,
+            write_precision: digits("writePrecision")?,
+            time_precision: digits("timePrecision")?,
             adjust_time_step,
             max_co,
             max_delta_t,

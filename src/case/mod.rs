@@ -6,6 +6,7 @@ pub mod control;
 pub mod foam;
 pub mod geometry;
 pub mod methods;
+pub mod names;
 pub mod physical;
 pub mod sph_dict;
 pub mod surface_dict;

@@ -1,6 +1,7 @@
 //! `constant/physicalProperties` (rho, nu, sigma with OpenFOAM dimensions) and `constant/g`.
 
 use super::foam::{Dict, FoamError};
+use crate::registry::{param, Default, Param, Range};
 
 /// Material constants of the liquid and gravity.
 #[derive(Debug, Clone, Copy)]
@@ -13,6 +14,50 @@ pub struct Physical {
     pub sigma: f64,
     /// Gravity [m/s²] from `constant/g`.
     pub g: [f64; 3],
+}
+
+/// The accepted values of the material constants and of gravity. The bounds are wide (any
+/// liquid or gas, any planet) but keep every value, squares included, inside the solver's f32.
+pub const PARAMS: &[Param] = &[
+    param(
+        "rho",
+        "kg/m^3",
+        Default::Required,
+        Range::Closed(1e-3, 1e5),
+        "rest density ρ0",
+    ),
+    param(
+        "nu",
+        "m^2/s",
+        Default::Value(1e-6),
+        Range::Closed(0.0, 1e3),
+        "kinematic viscosity ν",
+    ),
+    param(
+        "sigma",
+        "N/m",
+        Default::Value(0.07),
+        Range::Closed(0.0, 1e3),
+        "surface tension σ",
+    ),
+    param(
+        "g",
+        "m/s^2",
+        Default::Required,
+        Range::Closed(-1e4, 1e4),
+        "gravity, each component (constant/g value)",
+    ),
+];
+
+fn checked(d: &Dict, key: &str, v: f64) -> Result<f64, FoamError> {
+    let p = PARAMS.iter().find(|p| p.name == key).expect("declared");
+    match p.range.check(v) {
+        None => Ok(v),
+        Some(want) => Err(d.error_at(
+            key,
+            format!("'{key}' [{}] must be {want}, found {v}", p.unit),
+        )),
+    }
 }
 
 const RHO_DIMS: [f64; 7] = [1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0];
@@ -32,9 +77,7 @@ impl Physical {
             "viscosityModel",
         ])?;
         let (rho0, _) = props.dimensioned_scalar("rho", Some(RHO_DIMS))?;
-        if rho0 <= 0.0 {
-            return Err(props.error_at("rho", format!("rho must be positive, found {rho0}")));
-        }
+        let rho0 = checked(props, "rho", rho0)?;
         let nu = if props.contains("nu") {
             props.dimensioned_scalar("nu", Some(NU_DIMS))?.0
         } else {
@@ -45,9 +88,8 @@ impl Physical {
         } else {
             0.07
         };
-        if nu < 0.0 {
-            return Err(props.error_at("nu", "nu must not be negative"));
-        }
+        let nu = checked(props, "nu", nu)?;
+        let sigma = checked(props, "sigma", sigma)?;
         g.check_keys(&["FoamFile", "dimensions", "value"])?;
         if g.contains("dimensions") {
             match g.tokens("dimensions")? {
@@ -67,6 +109,17 @@ impl Physical {
             }
         }
         let gv = g.vector("value")?;
+        for c in gv {
+            if PARAMS[3].range.check(c).is_some() {
+                return Err(g.error_at(
+                    "value",
+                    format!(
+                        "gravity components [m/s^2] must be numbers in [-1e4, 1e4], found ({} {} {})",
+                        gv[0], gv[1], gv[2]
+                    ),
+                ));
+            }
+        }
         Ok(Self {
             rho0,
             nu,

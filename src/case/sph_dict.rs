@@ -110,7 +110,7 @@ impl SphSettings {
             spacing,
             support,
             methods,
-            cloud: d.word_or("cloudName", "water")?.to_string(),
+            cloud: super::names::name_or(d, "cloudName", "water")?,
         })
     }
 }

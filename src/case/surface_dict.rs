@@ -107,7 +107,7 @@ impl SurfaceSettings {
         }
         Ok(Self {
             params,
-            name: d.word_or("name", "surface")?.to_string(),
+            name: super::names::name_or(d, "name", "surface")?,
             formats,
         })
     }

@@ -6,6 +6,13 @@ pub fn time_name(t: f64, precision: usize) -> String {
     format_g(t, precision)
 }
 
+/// Whether two times are the same write time: equal to 1e-12 relative (absolute below 1 s),
+/// far below any time step, so a time read back from a folder name or a `.series` index
+/// matches the time that wrote it.
+pub fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
+}
+
 /// Formats `t` as C's `printf("%.*g", precision, t)` does.
 pub fn format_g(t: f64, precision: usize) -> String {
     let p = precision.max(1);
@@ -24,8 +31,11 @@ pub fn format_g(t: f64, precision: usize) -> String {
     }
     // Round to p significant digits first; the exponent of the rounded value decides the style.
     let sci = format!("{:.*e}", p - 1, t);
-    let (mant, exp) = sci.split_once('e').expect("exponent");
-    let exp: i32 = exp.parse().expect("exponent digits");
+    // a finite f64 always prints as `<mantissa>e<exponent>`; should that ever change, Rust's own
+    // shortest form is a valid number too
+    let Some((mant, Ok(exp))) = sci.split_once('e').map(|(m, e)| (m, e.parse::<i32>())) else {
+        return format!("{t}");
+    };
     if exp < -4 || exp >= p as i32 {
         let mant = strip_zeros(mant);
         let sign = if exp < 0 { '-' } else { '+' };
@@ -70,6 +80,11 @@ mod tests {
             (10.0, 1, "1e+01"),
             (-0.00123, 6, "-0.00123"),
             (-1.5e-7, 6, "-1.5e-07"),
+            (f64::MAX, 6, "1.79769e+308"),
+            (f64::MIN_POSITIVE, 6, "2.22507e-308"),
+            (5e-324, 6, "4.94066e-324"),
+            (-f64::MAX, 17, "-1.7976931348623157e+308"),
+            (1e20, 6, "1e+20"),
         ];
         for (t, p, want) in cases {
             let got = time_name(t, p);

@@ -1,6 +1,8 @@
 //! Reading and writing: OpenFOAM time folders (lagrangian fields), VTK XML series, PLY meshes
-//! and particle files from other tools. Every file is written under a temporary name and
-//! renamed, so an interrupted run never leaves a half-written output behind.
+//! and particle files from other tools. Every file is written under a temporary name, flushed
+//! to the disk (`fsync`) and renamed, and the folder holding the new name is flushed too, so an
+//! interrupted run, a full disk or a power loss never leaves a half-written output behind: a
+//! reader finds the old file or the new one, whole.
 
 pub mod foam_fields;
 pub mod particle_files;
@@ -84,11 +86,63 @@ pub fn write_atomic_with(
         let mut w = io::BufWriter::with_capacity(1 << 20, file);
         f(&mut w)?;
         w.flush()?;
+        // the data must be on the disk before the rename makes it visible, else a power loss
+        // can leave the new name with no content
+        w.get_ref().sync_all()?;
         Ok::<_, io::Error>(())
     })();
     if let Err(e) = result {
         let _ = fs::remove_file(&tmp);
         return Err(IoError::os(path, e));
     }
-    fs::rename(&tmp, path).map_err(|e| IoError::os(path, e))
+    rename(&tmp, path).map_err(|e| IoError::os(path, e))?;
+    sync_parent(path)
+}
+
+/// Every rename that publishes an output goes through here: it is the commit point of each
+/// write, so this is where the crash tests interrupt a run. With the environment variable
+/// `SPHWATER_FAULT_KILL_AFTER_RENAME=N` the process aborts (no destructor runs, no buffer is
+/// flushed, as under SIGKILL) right after its N-th rename. Unset, the check is one load of a
+/// cached value.
+pub fn rename(from: &Path, to: &Path) -> io::Result<()> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::OnceLock;
+    static KILL_AFTER: OnceLock<Option<u64>> = OnceLock::new();
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    fs::rename(from, to)?;
+    let kill_after = KILL_AFTER.get_or_init(|| {
+        std::env::var("SPHWATER_FAULT_KILL_AFTER_RENAME")
+            .ok()
+            .and_then(|v| v.parse().ok())
+    });
+    if let Some(n) = *kill_after {
+        if COUNT.fetch_add(1, Ordering::SeqCst) + 1 == n {
+            eprintln!("fault injection: abort after rename {n} ({})", to.display());
+            std::process::abort();
+        }
+    }
+    Ok(())
+}
+
+/// Flushes the folder holding `path` to the disk, so that a rename into it survives a power
+/// loss (POSIX keeps the name in the folder, not in the file).
+pub fn sync_parent(path: &Path) -> Result<(), IoError> {
+    match path.parent() {
+        Some(dir) => sync_dir(if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Flushes a folder's entries to the disk.
+pub fn sync_dir(dir: &Path) -> Result<(), IoError> {
+    // opening a folder read-only and calling fsync is how POSIX flushes it; systems that do
+    // not allow it (some network file systems) answer EINVAL, which is not a write failure
+    match fs::File::open(dir).and_then(|d| d.sync_all()) {
+        Err(e) if e.kind() == io::ErrorKind::InvalidInput => Ok(()),
+        r => r.map_err(|e| IoError::os(dir, e)),
+    }
 }

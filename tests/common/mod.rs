@@ -82,6 +82,7 @@ pub fn solve(dir: &Path) -> sphwater::app::SolveSummary {
         &sphwater::app::SolveOptions {
             threads: None,
             quiet: true,
+            ..Default::default()
         },
     )
     .expect("solve")

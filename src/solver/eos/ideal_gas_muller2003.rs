@@ -17,7 +17,7 @@ pub(super) const ENTRY: Entry<Eos, crate::solver::MethodContext> = Entry {
                 "k",
                 "m^2/s^2",
                 Required,
-                Range::Positive,
+                Range::Closed(1e-6, 1e12),
                 "gas stiffness (square of an artificial speed of sound)",
             ),
             param(

@@ -14,7 +14,7 @@ pub(super) const ENTRY: Entry<Eos, crate::solver::MethodContext> = Entry {
         citation: "Becker & Teschner 2007, eq. 7 (after Monaghan 1994)",
         params: &[
             param("gamma", "-", Value(7.0), Range::Closed(1.0, 10.0), "stiffness exponent γ"),
-            param("soundSpeed", "m/s", Derived("10·sqrt(2 |g| H), H = height of the tallest fluid block: density variation ≈ 1 %"), Range::Positive, "numerical speed of sound c"),
+            param("soundSpeed", "m/s", Derived("10·sqrt(2 |g| H), H = height of the tallest fluid block: density variation ≈ 1 %"), Range::Closed(1e-3, 1e6), "numerical speed of sound c"),
             param("clampNegative", "bool", Value(1.0), Range::Any, "use max(p, 0) so free surfaces do not clump (yes/no)"),
         ],
     },
