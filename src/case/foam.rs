@@ -67,12 +67,25 @@
 //! only materialised into [`Pos`] for entries and errors: a field file with 300k `(x y z)`
 //! vectors (~10 MB of text) parses in about 0.15 s in a release build.
 //!
-//! Nesting of lists/dictionaries is limited to 500 levels and `#include` depth to 64 files,
-//! so hostile input produces an error instead of a stack overflow.
+//! Limits, so that hostile or broken input produces an error instead of a stack overflow, an
+//! out-of-memory abort or a hang:
+//! * nesting of lists/dictionaries: 500 levels (macro copies included); `#include` depth: 64;
+//! * only regular files are read (a FIFO or `/dev/zero` would block or never end), each at most
+//!   64 MiB, and at most 256 MiB for a file and all its includes together;
+//! * tokens produced by `$name` expansion and by uniform lists `N{v}`: 10 M per top-level file
+//!   (includes share the budget).  Each copy of a macro is charged in full, so a value that
+//!   doubles itself line after line (`x ($x $x);`) stops after about 23 lines instead of
+//!   growing to 2^40 tokens; a real case's macros copy a few tokens each;
+//! * user text echoed in messages (keys, words, values, macro names) is cut to 60 characters
+//!   with `…`, paths to 256; the formatting itself stops at the cut.
+//!
+//! Redefining a key is O(1) amortised: the replaced slot is left stale and the entry vector is
+//! compacted when half of it is stale and when the dictionary is finished.
 
 use std::collections::HashMap;
 use std::fmt;
 use std::fs;
+use std::io::{self, Read};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -84,10 +97,22 @@ pub type Dims7 = [f64; 7];
 
 /// Maximum `#include` nesting depth.
 const MAX_INCLUDE_DEPTH: usize = 64;
-/// Maximum `N` accepted in a uniform list `N{v}`.
-const MAX_UNIFORM_LIST: i64 = 50_000_000;
 /// Maximum nesting of lists and dictionaries (guards the recursion).
 const MAX_NESTING: usize = 500;
+/// Tokens that `$name` expansion and uniform lists `N{v}` may produce per top-level file.
+/// A token costs 32 bytes or more, so the budget keeps such copies to a few hundred MB, while
+/// a 300k-vector field copied once (1.2 M tokens) still fits several times.
+const MAX_EXPANDED_TOKENS: usize = 10_000_000;
+/// Largest file read, top level or included: ten times the largest ascii field files the
+/// solver writes for a million particles.
+const MAX_FILE_BYTES: u64 = 64 << 20;
+/// Text read for one top-level file and all its includes, so that including a large file
+/// many times cannot add up to gigabytes.
+const MAX_TOTAL_BYTES: u64 = 256 << 20;
+/// Characters of user text (keys, words, values) echoed in a message.
+const ECHO_MAX: usize = 60;
+/// Characters of a path echoed in a message (cut in the middle: the file name is at the end).
+const PATH_ECHO_MAX: usize = 256;
 
 // ---------------------------------------------------------------------------
 // Positions, tokens, values, errors
@@ -156,14 +181,14 @@ pub struct Entry {
 #[derive(Debug, thiserror::Error)]
 pub enum FoamError {
     /// The top-level file could not be read.
-    #[error("{}: cannot read file: {source}", .path.display())]
+    #[error("{}: cannot read file: {source}", clip_path(.path))]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
     /// An `#include`d file could not be read; `pos` is the `#include` directive.
-    #[error("{pos}: cannot read included file '{}': {source}", .path.display())]
+    #[error("{pos}: cannot read included file '{}': {source}", clip_path(.path))]
     Include {
         pos: Pos,
         path: PathBuf,
@@ -178,14 +203,15 @@ pub enum FoamError {
     Syntax { pos: Pos, msg: String },
     /// `$name` does not refer to any visible entry.
     #[error(
-        "{pos}: unknown macro '${name}': no entry '{name}' in this or any enclosing dictionary"
+        "{pos}: unknown macro '${0}': no entry '{0}' in this or any enclosing dictionary",
+        clip(.name, ECHO_MAX)
     )]
     UnknownMacro { pos: Pos, name: String },
     /// A required entry is absent; `pos` is the dictionary's position, `dict` its path.
-    #[error("{pos}: missing required entry '{key}' in {}", dict_label(.dict))]
+    #[error("{pos}: missing required entry '{}' in {}", clip(.key, ECHO_MAX), dict_label(.dict))]
     Missing { pos: Pos, key: String, dict: String },
     /// An entry has the wrong type/shape; `pos` is the entry's key.
-    #[error("{pos}: bad value for '{key}': expected {expected}, found {found}")]
+    #[error("{pos}: bad value for '{}': expected {expected}, found {found}", clip(.key, ECHO_MAX))]
     BadValue {
         pos: Pos,
         key: String,
@@ -193,7 +219,7 @@ pub enum FoamError {
         found: String,
     },
     /// [`Dict::check_keys`] found a key that is not allowed.
-    #[error("{pos}: unknown entry '{key}' in {}{}; allowed entries: {}", dict_label(.dict), fmt_suggestion(.suggestion), .allowed.join(", "))]
+    #[error("{pos}: unknown entry '{}' in {}{}; allowed entries: {}", clip(.key, ECHO_MAX), dict_label(.dict), fmt_suggestion(.suggestion), .allowed.join(", "))]
     UnknownKey {
         pos: Pos,
         key: String,
@@ -202,8 +228,12 @@ pub enum FoamError {
         suggestion: Option<String>,
     },
     /// A semantic error raised by the caller via [`Dict::error_at`].
-    #[error("{pos}: '{key}': {msg}")]
+    #[error("{pos}: '{}': {msg}", clip(.key, ECHO_MAX))]
     Invalid { pos: Pos, key: String, msg: String },
+    /// The input would exceed one of the parser's resource limits (tokens produced by
+    /// macro expansion and uniform lists, text read through `#include`).
+    #[error("{pos}: {msg}")]
+    Limit { pos: Pos, msg: String },
 }
 
 impl FoamError {
@@ -218,7 +248,8 @@ impl FoamError {
             | FoamError::Missing { pos, .. }
             | FoamError::BadValue { pos, .. }
             | FoamError::UnknownKey { pos, .. }
-            | FoamError::Invalid { pos, .. } => Some(pos),
+            | FoamError::Invalid { pos, .. }
+            | FoamError::Limit { pos, .. } => Some(pos),
         }
     }
 }
@@ -227,13 +258,13 @@ fn dict_label(name: &str) -> String {
     if name.is_empty() {
         "the top-level dictionary".to_string()
     } else {
-        format!("dictionary '{name}'")
+        format!("dictionary '{}'", clip(name, ECHO_MAX))
     }
 }
 
 fn fmt_suggestion(s: &Option<String>) -> String {
     match s {
-        Some(s) => format!(" (did you mean '{s}'?)"),
+        Some(s) => format!(" (did you mean '{}'?)", clip(s, ECHO_MAX)),
         None => String::new(),
     }
 }
@@ -241,7 +272,7 @@ fn fmt_suggestion(s: &Option<String>) -> String {
 fn fmt_chain(chain: &[PathBuf]) -> String {
     chain
         .iter()
-        .map(|p| p.display().to_string())
+        .map(|p| clip_path(p))
         .collect::<Vec<_>>()
         .join(" -> ")
 }
@@ -270,14 +301,53 @@ fn fmt_dims(d: &[f64]) -> String {
     format!("[{}]", parts.join(" "))
 }
 
-fn truncate(s: String, max: usize) -> String {
-    if s.chars().count() <= max {
-        s
-    } else {
-        let mut t: String = s.chars().take(max).collect();
-        t.push_str(" ...");
-        t
+/// `x` as text, cut to `max` characters followed by `…`.  Formatting stops at the cut, so
+/// describing a list of millions of tokens or a key read from a huge file stays cheap.
+fn clip(x: impl fmt::Display, max: usize) -> String {
+    struct Bounded {
+        out: String,
+        left: usize,
+        cut: bool,
     }
+    impl fmt::Write for Bounded {
+        fn write_str(&mut self, s: &str) -> fmt::Result {
+            for c in s.chars() {
+                if self.left == 0 {
+                    self.cut = true;
+                    return Err(fmt::Error);
+                }
+                self.out.push(c);
+                self.left -= 1;
+            }
+            Ok(())
+        }
+    }
+    let mut w = Bounded {
+        out: String::new(),
+        left: max,
+        cut: false,
+    };
+    // An error here only means the cut was reached.
+    let _ = fmt::Write::write_fmt(&mut w, format_args!("{x}"));
+    if w.cut {
+        w.out.push('…');
+    }
+    w.out
+}
+
+/// A path for a message, cut in the middle so that the file name stays visible.
+fn clip_path(p: &Path) -> String {
+    let s = p.to_string_lossy();
+    let n = s.chars().count();
+    if n <= PATH_ECHO_MAX {
+        return s.into_owned();
+    }
+    let head = PATH_ECHO_MAX / 2;
+    let tail = PATH_ECHO_MAX - head - 1;
+    let mut out: String = s.chars().take(head).collect();
+    out.push('…');
+    out.extend(s.chars().skip(n - tail));
+    out
 }
 
 impl fmt::Display for Token {
@@ -297,16 +367,7 @@ impl fmt::Display for Token {
                 }
                 f.write_str("\"")
             }
-            Token::List(items) => {
-                f.write_str("(")?;
-                for (i, t) in items.iter().enumerate() {
-                    if i > 0 {
-                        f.write_str(" ")?;
-                    }
-                    write!(f, "{t}")?;
-                }
-                f.write_str(")")
-            }
+            Token::List(items) => write!(f, "({})", Spaced(items)),
             Token::Dims(d) => f.write_str(&fmt_dims(d)),
             Token::RawDims(s) => write!(f, "[{s}]"),
             Token::Dict(d) => {
@@ -345,11 +406,11 @@ impl Token {
     /// Short human description used in error messages: `word 'yes'`, `number 3`, ...
     pub fn describe(&self) -> String {
         match self {
-            Token::Word(w) => format!("word '{}'", truncate(w.clone(), 60)),
+            Token::Word(w) => format!("word '{}'", clip(w, ECHO_MAX)),
             Token::Number(x) => format!("number {}", fmt_num(*x)),
-            Token::Str(s) => format!("string \"{}\"", truncate(s.clone(), 60)),
-            Token::List(_) => format!("list {}", truncate(self.to_string(), 60)),
-            Token::Dims(_) | Token::RawDims(_) => format!("dimensions {self}"),
+            Token::Str(s) => format!("string \"{}\"", clip(s, ECHO_MAX)),
+            Token::List(_) => format!("list {}", clip(self, ECHO_MAX)),
+            Token::Dims(_) | Token::RawDims(_) => format!("dimensions {}", clip(self, ECHO_MAX)),
             Token::Dict(_) => "a dictionary".to_string(),
         }
     }
@@ -403,10 +464,24 @@ impl Value {
             Value::Tokens(t) if t.is_empty() => "an empty value".to_string(),
             Value::Tokens(t) if t.len() == 1 => t[0].describe(),
             Value::Tokens(t) => {
-                let text: Vec<String> = t.iter().map(|x| x.to_string()).collect();
-                format!("{} tokens: {}", t.len(), truncate(text.join(" "), 60))
+                format!("{} tokens: {}", t.len(), clip(Spaced(t), ECHO_MAX))
             }
         }
+    }
+}
+
+/// Tokens separated by spaces, written lazily (see [`clip`]).
+struct Spaced<'a>(&'a [Token]);
+
+impl fmt::Display for Spaced<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, x) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str(" ")?;
+            }
+            write!(f, "{x}")?;
+        }
+        Ok(())
     }
 }
 
@@ -419,8 +494,14 @@ impl Value {
 /// from the top level (`""` for the top level, `solvers.p` for a nested one).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dict {
+    /// Entries in order.  While the parser fills a dictionary, a redefined or removed key
+    /// leaves its old slot behind (stale, value emptied) so that redefinition is O(1);
+    /// `index` points at live slots only, hence a slot `i` is live exactly when
+    /// `index[entries[i].key] == i`.  Every dictionary handed out is compacted.
     entries: Vec<Entry>,
     index: HashMap<String, usize>,
+    /// Stale slots in `entries`.
+    stale: usize,
     pos: Pos,
     name: String,
 }
@@ -431,31 +512,79 @@ impl Dict {
         Dict {
             entries: Vec::new(),
             index: HashMap::new(),
+            stale: 0,
             pos,
             name: name.into(),
         }
     }
 
     /// Inserts an entry; an existing entry with the same key is removed first
-    /// (last wins, at the last position).
+    /// (last wins, at the last position).  Replacing a key costs O(len); the parser
+    /// avoids that by leaving replaced slots stale and compacting once per dictionary.
     pub fn insert(&mut self, entry: Entry) {
-        if self.index.contains_key(&entry.key) {
-            self.remove(&entry.key);
-        }
-        self.index.insert(entry.key.clone(), self.entries.len());
-        self.entries.push(entry);
+        self.insert_lazy(entry);
+        self.compact();
     }
 
     /// Removes and returns an entry.
     pub fn remove(&mut self, key: &str) -> Option<Entry> {
+        let e = self.remove_lazy(key);
+        self.compact();
+        e
+    }
+
+    /// Like [`Dict::insert`], but a replaced entry only goes stale.  The caller must call
+    /// [`Dict::compact`] before the dictionary is seen from outside the parser.
+    fn insert_lazy(&mut self, entry: Entry) {
+        let slot = self.entries.len();
+        if let Some(old) = self.index.insert(entry.key.clone(), slot) {
+            // Free the old value now: a chain of redefinitions must not keep every copy.
+            self.entries[old].value = Value::Tokens(Vec::new());
+            self.stale += 1;
+        }
+        self.entries.push(entry);
+        self.compact_if_half_stale();
+    }
+
+    fn remove_lazy(&mut self, key: &str) -> Option<Entry> {
         let i = self.index.remove(key)?;
-        let e = self.entries.remove(i);
-        for v in self.index.values_mut() {
-            if *v > i {
-                *v -= 1;
+        let hole = Entry {
+            key: String::new(),
+            value: Value::Tokens(Vec::new()),
+            pos: self.pos.clone(),
+        };
+        self.stale += 1;
+        let e = std::mem::replace(&mut self.entries[i], hole);
+        self.compact_if_half_stale();
+        Some(e)
+    }
+
+    /// Compacting only when stale slots outnumber live ones keeps the total work linear in
+    /// the number of insertions and the memory within twice the live entries.
+    fn compact_if_half_stale(&mut self) {
+        if self.stale > self.entries.len() / 2 {
+            self.compact();
+        }
+    }
+
+    /// Drops stale slots, keeping the order of the live entries.
+    fn compact(&mut self) {
+        if self.stale == 0 {
+            return;
+        }
+        let index = &self.index;
+        let mut i = 0;
+        self.entries.retain(|e| {
+            let live = index.get(&e.key) == Some(&i);
+            i += 1;
+            live
+        });
+        for (j, e) in self.entries.iter().enumerate() {
+            if let Some(slot) = self.index.get_mut(&e.key) {
+                *slot = j;
             }
         }
-        Some(e)
+        self.stale = 0;
     }
 
     pub fn get(&self, key: &str) -> Option<&Entry> {
@@ -471,10 +600,10 @@ impl Dict {
         &self.entries
     }
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.entries.len() - self.stale
     }
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.len() == 0
     }
     pub fn pos(&self) -> &Pos {
         &self.pos
@@ -792,9 +921,12 @@ impl Dict {
     /// The sub-dictionary `key { ... }`.
     pub fn subdict(&self, key: &str) -> Result<&Dict, FoamError> {
         let e = self.required(key)?;
-        e.value
-            .as_dict()
-            .ok_or_else(|| self.bad(e, &format!("a dictionary ({key} {{ ... }})")))
+        e.value.as_dict().ok_or_else(|| {
+            self.bad(
+                e,
+                &format!("a dictionary ({} {{ ... }})", clip(key, ECHO_MAX)),
+            )
+        })
     }
     pub fn subdict_opt(&self, key: &str) -> Option<&Dict> {
         self.get(key).and_then(|e| e.value.as_dict())
@@ -808,8 +940,12 @@ impl Dict {
             if allowed.contains(&e.key.as_str()) || (self.name.is_empty() && e.key == "FoamFile") {
                 continue;
             }
+            let key_len = e.key.chars().count();
             let suggestion = allowed
                 .iter()
+                // The distance is at least the length difference: skipping those keeps a
+                // huge key from costing len(key) x len(allowed) per candidate.
+                .filter(|a| key_len.abs_diff(a.chars().count()) <= (a.len() / 3).max(1))
                 .map(|a| {
                     (
                         edit_distance(&e.key.to_ascii_lowercase(), &a.to_ascii_lowercase()),
@@ -1004,11 +1140,11 @@ impl Lx {
             Lx::LParen => "'('".into(),
             Lx::RParen => "')'".into(),
             Lx::Semi => "';'".into(),
-            Lx::Word(w) => format!("word '{}'", truncate(w.clone(), 60)),
+            Lx::Word(w) => format!("word '{}'", clip(w, ECHO_MAX)),
             Lx::Num(x, _) => format!("number {}", fmt_num(*x)),
-            Lx::Str(s) => format!("string \"{}\"", truncate(s.clone(), 60)),
-            Lx::Macro(m) => format!("'${m}'"),
-            Lx::Directive(d) => format!("'#{d}'"),
+            Lx::Str(s) => format!("string \"{}\"", clip(s, ECHO_MAX)),
+            Lx::Macro(m) => format!("'${}'", clip(m, ECHO_MAX)),
+            Lx::Directive(d) => format!("'#{}'", clip(d, ECHO_MAX)),
             Lx::Dims(t) => t.describe(),
             Lx::Eof => "end of file".into(),
         }
@@ -1452,6 +1588,10 @@ struct Ctx {
     case_dir: PathBuf,
     /// Current nesting of lists and dictionaries.
     depth: usize,
+    /// Tokens produced so far by macro expansion and uniform lists (see [`MAX_EXPANDED_TOKENS`]).
+    expanded: usize,
+    /// Bytes of text read so far: the top-level file and its includes.
+    bytes_read: u64,
 }
 
 struct Parser<'s, 'c> {
@@ -1496,14 +1636,51 @@ impl Parser<'_, '_> {
         Ok(())
     }
 
-    /// Looks up `$name`, returning a clone of the referenced value.
-    fn macro_value(&self, name: &str, t: &Lexed) -> Result<Value, FoamError> {
-        resolve(&self.ctx.stack, name)
-            .map(|e| e.value.clone())
-            .ok_or_else(|| FoamError::UnknownMacro {
+    /// Looks up `$name`, returning a clone of the referenced value.  The copy is charged to
+    /// the expansion budget before it is made, and must fit within the nesting limit.
+    fn macro_value(&mut self, name: &str, t: &Lexed) -> Result<Value, FoamError> {
+        let Some(e) = resolve(&self.ctx.stack, name) else {
+            return Err(FoamError::UnknownMacro {
                 pos: self.pos(t.line, t.col),
                 name: name.to_string(),
-            })
+            });
+        };
+        let left = MAX_EXPANDED_TOKENS - self.ctx.expanded;
+        let mut m = Measure::new(left);
+        if !m.value(&e.value, 0) {
+            let msg = format!(
+                "expanding '${}' would exceed the limit of {MAX_EXPANDED_TOKENS} tokens produced \
+                 by $macro expansion and uniform lists in this file and its includes: {} so far, \
+                 and '${}' holds more than the {left} left (is a macro copied into itself line \
+                 after line?)",
+                clip(name, ECHO_MAX),
+                self.ctx.expanded,
+                clip(name, ECHO_MAX),
+            );
+            return Err(FoamError::Limit {
+                pos: self.pos(t.line, t.col),
+                msg,
+            });
+        }
+        if self.ctx.depth + m.depth > MAX_NESTING {
+            return Err(self.syntax(
+                t,
+                format!(
+                    "expanding '${}' would nest lists and dictionaries deeper than {MAX_NESTING} levels",
+                    clip(name, ECHO_MAX)
+                ),
+            ));
+        }
+        let v = e.value.clone();
+        self.ctx.expanded += m.tokens;
+        Ok(v)
+    }
+
+    /// Pops the innermost dictionary, finished.
+    fn pop_dict(&mut self) -> Dict {
+        let mut d = self.ctx.stack.pop().expect("pushed by the caller");
+        d.compact();
+        d
     }
 
     /// Parses entries into the innermost dictionary until `}` (when `open` is
@@ -1529,7 +1706,7 @@ impl Parser<'_, '_> {
                             pos: p.clone(),
                             msg: format!(
                                 "unclosed dictionary '{}': expected '}}', found end of file",
-                                self.cur_name()
+                                clip(self.cur_name(), ECHO_MAX)
                             ),
                         });
                     }
@@ -1560,15 +1737,16 @@ impl Parser<'_, '_> {
                                 if let Value::Dict(sd) = &mut e.value {
                                     sd.rebase(child_name(&base, &e.key));
                                 }
-                                cur.insert(e);
+                                cur.insert_lazy(e);
                             }
                         }
                         Value::Tokens(_) => {
                             return Err(self.syntax(
                                 &t,
                                 format!(
-                                    "expected a keyword, found '${name}': at keyword position a macro \
-                                     must name a dictionary to merge, but '{name}' is a plain value"
+                                    "expected a keyword, found '${0}': at keyword position a macro \
+                                     must name a dictionary to merge, but '{0}' is a plain value",
+                                    clip(name, ECHO_MAX)
                                 ),
                             ))
                         }
@@ -1593,11 +1771,11 @@ impl Parser<'_, '_> {
             let name = child_name(self.cur_name(), &key);
             self.ctx.stack.push(Dict::new(name, kpos.clone()));
             self.parse_body(Some(&kpos))?;
-            let d = self.ctx.stack.pop().expect("pushed above");
+            let d = self.pop_dict();
             if key == "FoamFile" && self.include_base == Some(self.ctx.stack.len()) {
                 return Ok(()); // header of an included file
             }
-            self.cur().insert(Entry {
+            self.cur().insert_lazy(Entry {
                 key,
                 value: Value::Dict(d),
                 pos: kpos,
@@ -1605,7 +1783,7 @@ impl Parser<'_, '_> {
             return Ok(());
         }
         let value = self.parse_value(&key, &kpos)?;
-        self.cur().insert(Entry {
+        self.cur().insert_lazy(Entry {
             key,
             value,
             pos: kpos,
@@ -1657,19 +1835,25 @@ impl Parser<'_, '_> {
                             &t,
                             format!(
                                 "macro '${name}' refers to a dictionary; it can only be used alone \
-                                 (`{key} ${name};`), not inside the value of '{key}'"
+                                 (`{key} ${name};`), not inside the value of '{key}'",
+                                name = clip(name, ECHO_MAX),
+                                key = clip(key, ECHO_MAX)
                             ),
                         ));
                     }
                 },
                 Lx::Directive(ref d) => {
-                    let msg =
-                        format!("directive '#{d}' is not allowed inside the value of '{key}'");
+                    let msg = format!(
+                        "directive '#{}' is not allowed inside the value of '{}'",
+                        clip(d, ECHO_MAX),
+                        clip(key, ECHO_MAX)
+                    );
                     return Err(self.syntax(&t, msg));
                 }
                 ref other => {
                     let mut msg = format!(
-                        "expected ';' after value of '{key}', found {}",
+                        "expected ';' after value of '{}', found {}",
+                        clip(key, ECHO_MAX),
                         other.describe()
                     );
                     if let Some(l) = break_line {
@@ -1712,13 +1896,6 @@ impl Parser<'_, '_> {
             }
             Lx::LBrace if next.gap == Gap::None => {
                 let open = self.lx.next()?;
-                if n > MAX_UNIFORM_LIST {
-                    return Err(self.lx.err(
-                        line,
-                        col,
-                        format!("uniform list size {n} is too large (at most {MAX_UNIFORM_LIST})"),
-                    ));
-                }
                 let t = self.lx.next()?;
                 let item = match t.kind {
                     Lx::Num(v, _) => Token::Number(v),
@@ -1746,6 +1923,24 @@ impl Parser<'_, '_> {
                     );
                     return Err(self.syntax(&close, msg));
                 }
+                let left = MAX_EXPANDED_TOKENS - self.ctx.expanded;
+                let mut m = Measure::new(left);
+                m.token(&item, 0);
+                let total = (n as u64).saturating_mul(m.tokens as u64);
+                if total > left as u64 {
+                    let msg = format!(
+                        "uniform list '{n}{{...}}' would hold {total} tokens ({n} copies of {} \
+                         token(s)), bringing the tokens produced by $macro expansion and uniform \
+                         lists over the limit of {MAX_EXPANDED_TOKENS} (already {} in this file \
+                         and its includes)",
+                        m.tokens, self.ctx.expanded
+                    );
+                    return Err(FoamError::Limit {
+                        pos: self.pos(line, col),
+                        msg,
+                    });
+                }
+                self.ctx.expanded += total as usize;
                 Ok(Token::List(vec![item; n as usize]))
             }
             _ => Ok(Token::Number(x)),
@@ -1779,6 +1974,9 @@ impl Parser<'_, '_> {
         cap: usize,
     ) -> Result<Vec<Token>, FoamError> {
         let mut items = Vec::with_capacity(cap.min(1 << 20));
+        // `word { ... }` pairs among items[..=scanned], counted as the list grows so that a
+        // list of many dictionaries does not rescan all its items for each one.
+        let (mut pairs, mut scanned) = (0, 0);
         loop {
             let t = self.lx.next()?;
             match t.kind {
@@ -1799,19 +1997,31 @@ impl Parser<'_, '_> {
                     Value::Dict(d) => items.push(Token::Dict(Box::new(d))),
                 },
                 Lx::LBrace => {
+                    while scanned + 1 < items.len() {
+                        if matches!(
+                            items[scanned..scanned + 2],
+                            [Token::Word(_), Token::Dict(_)]
+                        ) {
+                            pairs += 1;
+                        }
+                        scanned += 1;
+                    }
                     let label = match items.last() {
                         Some(Token::Word(w)) => w.clone(),
-                        _ => format!("({})", element_count(&items)),
+                        _ => format!("({})", items.len() - pairs),
                     };
                     let name = child_name(&self.value_name, &label);
                     let p = self.pos(t.line, t.col);
                     self.ctx.stack.push(Dict::new(name, p.clone()));
                     self.parse_body(Some(&p))?;
-                    let d = self.ctx.stack.pop().expect("pushed above");
+                    let d = self.pop_dict();
                     items.push(Token::Dict(Box::new(d)));
                 }
                 Lx::Directive(ref d) => {
-                    let msg = format!("directive '#{d}' is not allowed inside a list");
+                    let msg = format!(
+                        "directive '#{}' is not allowed inside a list",
+                        clip(d, ECHO_MAX)
+                    );
                     return Err(self.syntax(&t, msg));
                 }
                 ref other => {
@@ -1895,15 +2105,16 @@ impl Parser<'_, '_> {
                     }
                 };
                 for k in keys {
-                    self.cur().remove(&k);
+                    self.cur().remove_lazy(&k);
                 }
                 self.skip_semicolon()
             }
             other => Err(self.syntax(
                 t,
                 format!(
-                    "unsupported directive '#{other}' (supported: #include, #includeIfPresent, \
-                     #inputMode, #remove)"
+                    "unsupported directive '#{}' (supported: #include, #includeIfPresent, \
+                     #inputMode, #remove)",
+                    clip(other, ECHO_MAX)
                 ),
             )),
         }
@@ -1938,8 +2149,9 @@ impl Parser<'_, '_> {
             return Err(FoamError::Syntax {
                 pos: pos.clone(),
                 msg: format!(
-                    "cannot expand '{spec}' in an include path (only $FOAM_CASE, <case>, \
-                     <system> and <constant> prefixes are supported)"
+                    "cannot expand '{}' in an include path (only $FOAM_CASE, <case>, \
+                     <system> and <constant> prefixes are supported)",
+                    clip(spec, ECHO_MAX)
                 ),
             });
         }
@@ -1953,11 +2165,22 @@ impl Parser<'_, '_> {
 
     fn include(&mut self, spec: &str, optional: bool, pos: Pos) -> Result<(), FoamError> {
         let path = self.include_path(spec, &pos)?;
-        let bytes = match fs::read(&path) {
-            Ok(b) => b,
-            Err(e) if optional && e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        let text = match read_source(&path) {
+            Ok(t) => t,
+            Err(e) if optional && e.kind() == io::ErrorKind::NotFound => return Ok(()),
             Err(source) => return Err(FoamError::Include { pos, path, source }),
         };
+        let total = self.ctx.bytes_read + text.len() as u64;
+        if total > MAX_TOTAL_BYTES {
+            let msg = format!(
+                "including '{}' would bring the text read for this dictionary and its includes \
+                 to {total} bytes, over the limit of {MAX_TOTAL_BYTES} bytes ({} MiB)",
+                clip_path(&path),
+                MAX_TOTAL_BYTES >> 20
+            );
+            return Err(FoamError::Limit { pos, msg });
+        }
+        self.ctx.bytes_read = total;
         let canon = fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
         if self.ctx.includes.iter().any(|(c, _)| *c == canon) {
             let mut chain: Vec<PathBuf> =
@@ -1971,7 +2194,6 @@ impl Parser<'_, '_> {
                 msg: format!("#include nesting deeper than {MAX_INCLUDE_DEPTH} files"),
             });
         }
-        let text = bytes_to_string(bytes);
         self.ctx.includes.push((canon, path.clone()));
         let base = self.ctx.stack.len();
         let mut sub = Parser {
@@ -1986,6 +2208,56 @@ impl Parser<'_, '_> {
     }
 }
 
+/// Counts the tokens a copy of a value would hold (a list or dictionary counts itself plus
+/// its contents, a dictionary entry one plus its value) and the nesting it would add.  It
+/// gives up once the count passes `limit`, so measuring a huge value costs no more than that.
+struct Measure {
+    tokens: usize,
+    depth: usize,
+    limit: usize,
+}
+
+impl Measure {
+    fn new(limit: usize) -> Self {
+        Measure {
+            tokens: 0,
+            depth: 0,
+            limit,
+        }
+    }
+
+    /// `false` once the count has passed the limit.
+    fn token(&mut self, t: &Token, level: usize) -> bool {
+        self.tokens += 1;
+        if self.tokens > self.limit {
+            return false;
+        }
+        match t {
+            Token::List(items) => {
+                self.depth = self.depth.max(level + 1);
+                items.iter().all(|x| self.token(x, level + 1))
+            }
+            Token::Dict(d) => self.dict(d, level + 1),
+            _ => true,
+        }
+    }
+
+    fn dict(&mut self, d: &Dict, level: usize) -> bool {
+        self.depth = self.depth.max(level);
+        d.entries.iter().all(|e| {
+            self.tokens += 1;
+            self.tokens <= self.limit && self.value(&e.value, level)
+        })
+    }
+
+    fn value(&mut self, v: &Value, level: usize) -> bool {
+        match v {
+            Value::Tokens(ts) => ts.iter().all(|t| self.token(t, level)),
+            Value::Dict(d) => self.dict(d, level + 1),
+        }
+    }
+}
+
 /// Number of list elements, counting `word { ... }` as one element.
 fn element_count(items: &[Token]) -> usize {
     let mut n = items.len();
@@ -1997,6 +2269,74 @@ fn element_count(items: &[Token]) -> usize {
     n
 }
 
+/// Reads a dictionary file.  Only regular files are read: opening a FIFO blocks until a
+/// writer appears and a device such as `/dev/zero` never ends.  The size is checked before
+/// reading and again while reading, since a file may grow in between (and files under
+/// `/proc` report a size of 0).
+fn read_source(path: &Path) -> io::Result<String> {
+    let not_regular = |t: fs::FileType| {
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!(
+                "not a regular file ({}); only regular files can be read as dictionaries",
+                file_kind(t)
+            ),
+        )
+    };
+    let too_large = |size: String| {
+        io::Error::new(
+            io::ErrorKind::FileTooLarge,
+            format!(
+                "the file is {size} bytes, over the limit of {MAX_FILE_BYTES} bytes ({} MiB)",
+                MAX_FILE_BYTES >> 20
+            ),
+        )
+    };
+    // Checked before opening: opening a FIFO would already block.
+    let meta = fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(not_regular(meta.file_type()));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(too_large(meta.len().to_string()));
+    }
+    let file = fs::File::open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(not_regular(meta.file_type()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len().min(MAX_FILE_BYTES) as usize);
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_large(format!("more than {MAX_FILE_BYTES}")));
+    }
+    Ok(bytes_to_string(bytes))
+}
+
+fn file_kind(t: fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a file"
+    }
+}
+
 fn bytes_to_string(bytes: Vec<u8>) -> String {
     match String::from_utf8(bytes) {
         Ok(s) => s,
@@ -2005,6 +2345,7 @@ fn bytes_to_string(bytes: Vec<u8>) -> String {
 }
 
 fn parse_impl(text: &str, file: &Path) -> Result<Dict, FoamError> {
+    let bytes_read = text.len() as u64;
     let file = Arc::new(file.to_path_buf());
     let root = Dict::new(
         String::new(),
@@ -2025,6 +2366,8 @@ fn parse_impl(text: &str, file: &Path) -> Result<Dict, FoamError> {
         includes: vec![(canon, (*file).clone())],
         case_dir,
         depth: 0,
+        expanded: 0,
+        bytes_read,
     };
     let mut p = Parser {
         lx: Lexer::new(text, file),
@@ -2033,7 +2376,8 @@ fn parse_impl(text: &str, file: &Path) -> Result<Dict, FoamError> {
         value_name: String::new(),
     };
     p.parse_body(None)?;
-    let root = ctx.stack.pop().expect("top-level dictionary");
+    let mut root = ctx.stack.pop().expect("top-level dictionary");
+    root.compact();
     if let Some(h) = root.header() {
         if let Some(e) = h.get("format") {
             if matches!(e.value.as_tokens(), Some([Token::Word(w)]) if w == "binary") {
@@ -2052,11 +2396,11 @@ fn parse_impl(text: &str, file: &Path) -> Result<Dict, FoamError> {
 /// Reads and parses a dictionary file, expanding `#include` and `$macros`.
 /// Error messages name the file as `path` is given.
 pub fn read_file(path: &Path) -> Result<Dict, FoamError> {
-    let bytes = fs::read(path).map_err(|source| FoamError::Io {
+    let text = read_source(path).map_err(|source| FoamError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_impl(&bytes_to_string(bytes), path)
+    parse_impl(&text, path)
 }
 
 /// Parses dictionary text as if it were the contents of `file` (used for
