@@ -8,6 +8,12 @@
 //!
 //! Ascii values are written in the shortest form that reads back to the same `f32`, whatever
 //! `writePrecision` says, so that a restart continues bit for bit.
+//!
+//! The readers accept what the writer produces and the OpenFOAM list forms around it (`N(...)`,
+//! `N{v}`, `0()`, a bare binary `0`), and refuse anything else with an [`IoError::Format`]
+//! naming the file, the line and what was expected: a truncated or incomplete entry, a list not
+//! closed by `)` or followed by more data, a count that differs from the declared size, a binary
+//! body of the wrong byte count, a non-finite value, a negative or non-integer label.
 
 use super::{write_atomic_with, IoError};
 use crate::math::{Real, Vec3};
@@ -154,6 +160,13 @@ pub fn write_field<T: FieldValue>(
     })
 }
 
+// Reading back: every damaged or inconsistent file is an `IoError::Format` naming the file, the
+// line (for ascii) and what was expected. A restart must never continue from a truncated or
+// misread state, so the reader checks the whole list structure, not only the values it needs.
+
+/// Labels are 32 bit in the `arch` sphwater writes (and in OpenFOAM's default build).
+const MAX_LABEL: u64 = i32::MAX as u64;
+
 /// A field file split into its header format and the byte offset of the list body.
 struct FieldFile {
     path: PathBuf,
@@ -163,40 +176,162 @@ struct FieldFile {
     body: usize,
 }
 
+/// How the list after the header begins.
+enum Body {
+    /// `N(`: offset just after the `(`.
+    List { n: usize, open: usize },
+    /// `N{`: one value for all entries (OpenFOAM writes uniform ascii lists this way).
+    Uniform { n: usize, open: usize },
+    /// OpenFOAM writes an empty binary list as a bare `0`.
+    Empty,
+}
+
+/// Bytes that end an ascii token: whitespace and list/dictionary punctuation. A table keeps
+/// the per-byte test of the token scan to one load.
+const SEP: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut c = 0;
+    while c < 256 {
+        let b = c as u8;
+        t[c] = b.is_ascii_whitespace() || matches!(b, b'(' | b')' | b'{' | b'}' | b';');
+        c += 1;
+    }
+    t
+};
+
+#[inline]
+fn is_sep(c: u8) -> bool {
+    SEP[c as usize]
+}
+
 impl FieldFile {
     fn open(path: &Path) -> Result<Self, IoError> {
         let bytes = std::fs::read(path).map_err(|e| IoError::os(path, e))?;
-        // The header is text; find `FoamFile` and its closing brace.
-        let head_end = bytes.len().min(4096);
-        let head = String::from_utf8_lossy(&bytes[..head_end]).into_owned();
-        let start = head.find("FoamFile").ok_or_else(|| IoError::Format {
-            path: path.to_path_buf(),
-            line: 1,
-            msg: "expected a 'FoamFile { ... }' header".into(),
-        })?;
-        let close = head[start..]
-            .find('}')
-            .map(|k| start + k + 1)
-            .ok_or_else(|| IoError::Format {
-                path: path.to_path_buf(),
-                line: 1,
-                msg: "unterminated FoamFile header: expected '}'".into(),
-            })?;
-        let binary = head[start..close].split(';').any(|kv| {
-            let mut it = kv.split_whitespace();
-            // the first token may be '{' or 'FoamFile'
-            let toks: Vec<&str> = it
-                .by_ref()
-                .filter(|t| *t != "{" && *t != "FoamFile")
-                .collect();
-            toks.len() == 2 && toks[0] == "format" && toks[1] == "binary"
-        });
-        Ok(Self {
+        let mut f = Self {
             path: path.to_path_buf(),
             bytes,
-            binary,
-            body: close,
-        })
+            binary: false,
+            body: 0,
+        };
+        (f.binary, f.body) = f.header()?;
+        Ok(f)
+    }
+
+    /// Parses `FoamFile { key value; ... }`: returns (binary, offset after `}`).
+    fn header(&self) -> Result<(bool, usize), IoError> {
+        let b = &self.bytes;
+        let k = self.skip_ws(0);
+        if !b[k..].starts_with(b"FoamFile") {
+            return Err(self.err(
+                k,
+                format!(
+                    "expected a 'FoamFile {{ ... }}' header, found {}",
+                    self.show(k)
+                ),
+            ));
+        }
+        let mut k = self.skip_ws(k + b"FoamFile".len());
+        if b.get(k) != Some(&b'{') {
+            return Err(self.err(
+                k,
+                format!("expected '{{' after FoamFile, found {}", self.show(k)),
+            ));
+        }
+        k += 1;
+        let unterminated = |at: usize| self.err(at, "unterminated FoamFile header: expected '}'");
+        let (mut format, mut arch) = (None, None);
+        loop {
+            k = self.skip_ws(k);
+            match b.get(k) {
+                None => return Err(unterminated(k)),
+                Some(b'}') => break,
+                _ => {}
+            }
+            let key_at = k;
+            while k < b.len() && !is_sep(b[k]) && b[k] != b'"' {
+                k += 1;
+            }
+            if k == key_at {
+                return Err(self.err(
+                    k,
+                    format!(
+                        "expected a keyword in the FoamFile header, found {}",
+                        self.show(k)
+                    ),
+                ));
+            }
+            let key = &b[key_at..k];
+            let value_at = self.skip_ws(k);
+            k = value_at;
+            loop {
+                match b.get(k) {
+                    None => return Err(unterminated(k)),
+                    Some(b';') => break,
+                    // a quoted value may hold ';' (the arch string does)
+                    Some(b'"') => {
+                        k += 1;
+                        while k < b.len() && b[k] != b'"' {
+                            k += 1;
+                        }
+                        if k >= b.len() {
+                            return Err(unterminated(k));
+                        }
+                        k += 1;
+                    }
+                    Some(b'}' | b'{') => {
+                        return Err(self.err(
+                            k,
+                            format!(
+                                "expected ';' after FoamFile entry '{}'",
+                                String::from_utf8_lossy(key)
+                            ),
+                        ))
+                    }
+                    Some(_) => k += 1,
+                }
+            }
+            let value = String::from_utf8_lossy(&b[value_at..k]).trim().to_string();
+            k += 1;
+            match key {
+                b"format" => format = Some((key_at, value)),
+                b"arch" => arch = Some((key_at, value)),
+                _ => {}
+            }
+        }
+        let binary = match &format {
+            None => false,
+            Some((_, v)) if v == "ascii" => false,
+            Some((_, v)) if v == "binary" => true,
+            Some((at, v)) if v.contains(char::is_whitespace) => {
+                return Err(self.err(
+                    *at,
+                    "FoamFile entry 'format' has several words: expected ';' after its value",
+                ))
+            }
+            Some((at, v)) => {
+                return Err(self.err(
+                    *at,
+                    format!("FoamFile format is '{v}': expected ascii or binary"),
+                ))
+            }
+        };
+        if let (true, Some((at, a))) = (binary, &arch) {
+            let ok = a.trim_matches('"').split(';').all(|part| {
+                let part = part.trim();
+                !(part == "MSB"
+                    || (part.starts_with("label=") && part != "label=32")
+                    || (part.starts_with("scalar=") && part != "scalar=64"))
+            });
+            if !ok {
+                return Err(self.err(
+                    *at,
+                    format!(
+                        "FoamFile arch {a} is not supported: expected \"LSB;label=32;scalar=64\""
+                    ),
+                ));
+            }
+        }
+        Ok((binary, k + 1))
     }
 
     fn line_of(&self, offset: usize) -> usize {
@@ -211,6 +346,26 @@ impl FieldFile {
             path: self.path.clone(),
             line: self.line_of(offset),
             msg: msg.into(),
+        }
+    }
+
+    /// What sits at `k`, for a message: a quoted token, "end of file" or "binary data".
+    fn show(&self, k: usize) -> String {
+        let b = &self.bytes;
+        if k >= b.len() {
+            return "end of file".into();
+        }
+        let mut e = k + 1;
+        if !is_sep(b[k]) {
+            while e < b.len() && !is_sep(b[e]) && e - k < 24 {
+                e += 1;
+            }
+        }
+        let t = &b[k..e];
+        if t.iter().any(|&c| !(c.is_ascii_graphic() || c == b' ')) {
+            "binary data".into()
+        } else {
+            format!("'{}'", String::from_utf8_lossy(t))
         }
     }
 
@@ -230,145 +385,497 @@ impl FieldFile {
                 while k + 1 < b.len() && !(b[k] == b'*' && b[k + 1] == b'/') {
                     k += 1;
                 }
-                k += 2;
+                k = (k + 2).min(b.len());
             } else {
                 return k;
             }
         }
     }
 
-    /// Reads the list size `N` and the opening `(`; returns (N, offset after '(').
-    fn list_start(&self) -> Result<(usize, usize), IoError> {
+    /// Reads the list size `N` and what opens the list.
+    fn list_start(&self) -> Result<Body, IoError> {
         let b = &self.bytes;
-        let k = self.skip_ws(self.body);
-        let s = k;
-        let mut e = k;
+        let s = self.skip_ws(self.body);
+        let mut e = s;
         while e < b.len() && b[e].is_ascii_digit() {
             e += 1;
         }
-        let n: usize = std::str::from_utf8(&b[s..e])
+        if e == s {
+            return Err(self.err(
+                s,
+                format!(
+                    "expected the list size N before '(', found {}",
+                    self.show(s)
+                ),
+            ));
+        }
+        let digits = std::str::from_utf8(&b[s..e]).unwrap_or_default();
+        let n = digits
+            .parse::<u64>()
             .ok()
-            .and_then(|t| t.parse().ok())
-            .ok_or_else(|| self.err(s, "expected the list size N before '('"))?;
-        let k = if self.binary { e } else { self.skip_ws(e) };
-        let k = if self.binary && k < b.len() && b[k] == b'\n' {
-            k + 1
-        } else {
-            k
-        };
-        if k >= b.len() || b[k] != b'(' {
-            return Err(self.err(k, format!("expected '(' after the list size {n}")));
+            .filter(|&n| n <= MAX_LABEL)
+            .ok_or_else(|| {
+                self.err(
+                    s,
+                    format!("list size {digits} is out of range: expected at most {MAX_LABEL} (32-bit labels)"),
+                )
+            })? as usize;
+        let k = self.skip_ws(e);
+        match b.get(k) {
+            Some(b'(') => Ok(Body::List { n, open: k + 1 }),
+            Some(b'{') if !self.binary => Ok(Body::Uniform { n, open: k + 1 }),
+            None if self.binary && n == 0 => Ok(Body::Empty),
+            _ => Err(self.err(
+                k,
+                format!(
+                    "expected '(' after the list size {n}, found {}",
+                    self.show(k)
+                ),
+            )),
         }
-        Ok((n, k + 1))
     }
 
-    /// Ascii tokens of the list body, separated by whitespace and parentheses; the caller
-    /// counts the values it expects.
-    fn ascii_tokens(&self, from: usize) -> impl Iterator<Item = (usize, &str)> {
+    /// After the list's closing bracket at `k - 1` only whitespace and comments may follow.
+    fn expect_end(&self, k: usize) -> Result<(), IoError> {
+        let k = self.skip_ws(k);
+        if k < self.bytes.len() {
+            return Err(self.err(
+                k,
+                format!(
+                    "expected nothing after the list's closing bracket, found {}",
+                    self.show(k)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn read<T: Elem>(&self) -> Result<Vec<T>, IoError> {
+        match self.list_start()? {
+            Body::Empty => Ok(Vec::new()),
+            Body::List { n, open } if self.binary => self.binary_list(n, open),
+            Body::List { n, open } => self.ascii_list(n, open),
+            Body::Uniform { n, open } => self.uniform_list(n, open),
+        }
+    }
+
+    fn binary_list<T: Elem>(&self, n: usize, open: usize) -> Result<Vec<T>, IoError> {
         let b = &self.bytes;
-        let sep = |c: u8| c.is_ascii_whitespace() || c == b'(' || c == b')';
-        let mut k = from;
-        std::iter::from_fn(move || {
-            while k < b.len() && sep(b[k]) {
-                k += 1;
+        let size = T::BYTES;
+        let need = n * size; // n ≤ 2^31 and size ≤ 24: no overflow on 64-bit
+        let end = open + need;
+        if n == 0 {
+            // an empty binary list has no bytes to mistake: tolerate `0( )`
+            let k = self.skip_ws(open);
+            if b.get(k) == Some(&b')') {
+                self.expect_end(k + 1)?;
+                return Ok(Vec::new());
             }
-            if k >= b.len() {
-                return None;
-            }
-            let s = k;
-            while k < b.len() && !sep(b[k]) {
-                k += 1;
-            }
-            Some((s, std::str::from_utf8(&b[s..k]).unwrap_or("")))
-        })
+        }
+        // trailing bytes after a ')' at the right place mean the count is wrong just the same
+        let closed = b.get(end) == Some(&b')') && self.skip_ws(end + 1) == b.len();
+        if !closed {
+            let found = match b[open..].iter().rposition(|&c| c == b')') {
+                Some(p) => format!("{p} bytes between '(' and the last ')'"),
+                None => format!("{} bytes after '(' and no closing ')'", b.len() - open),
+            };
+            let ascii = b[open..b.len().min(open + 256)]
+                .iter()
+                .all(|&c| c.is_ascii_graphic() || c.is_ascii_whitespace());
+            return Err(self.err(
+                open,
+                format!(
+                    "header says binary but the body is not {n} × {size} = {need} bytes: found {found} (file size {} bytes){}",
+                    b.len(),
+                    if ascii {
+                        "; the body looks like ascii text, is the header's 'format binary;' wrong?"
+                    } else {
+                        "; truncated or the list size is wrong"
+                    }
+                ),
+            ));
+        }
+        // decode first, validate in a second pass: both loops stay branch-light
+        let out: Vec<T> = b[open..end]
+            .chunks_exact(size)
+            .map(T::from_binary_unchecked)
+            .collect();
+        // a branch-free sweep (it vectorises), then the search for the culprit only on failure
+        let all_valid = out.iter().fold(true, |ok, v| ok & v.is_valid());
+        if let Some(i) = (!all_valid)
+            .then(|| out.iter().position(|v| !v.is_valid()))
+            .flatten()
+        {
+            let why = T::from_binary(&b[open + i * size..open + (i + 1) * size])
+                .err()
+                .unwrap_or_default();
+            return Err(self.err(
+                open,
+                format!(
+                    "binary list entry {i} of {n} (byte offset {}): {why}",
+                    open + i * size
+                ),
+            ));
+        }
+        Ok(out)
     }
 
-    fn reals(&self, per: usize, skip_after: usize) -> Result<Vec<Real>, IoError> {
-        let (n, k) = self.list_start()?;
-        let mut out = Vec::with_capacity(n * per);
-        if self.binary {
-            let need = n * per * 8;
-            if k + need > self.bytes.len() {
-                return Err(self.err(k, format!("binary list of {n} entries is truncated")));
-            }
-            for c in self.bytes[k..k + need].chunks_exact(8) {
-                out.push(f64::from_le_bytes(c.try_into().unwrap()) as Real);
-            }
-            return Ok(out);
+    fn ascii_list<T: Elem>(&self, n: usize, open: usize) -> Result<Vec<T>, IoError> {
+        let room = self.bytes.len() - open;
+        if n.saturating_mul(T::MIN_ASCII) > room {
+            return Err(self.err(
+                open,
+                format!(
+                    "declared list size {n} cannot fit: {n} entries need at least {} bytes, the file has {} bytes ({room} after '(')",
+                    n.saturating_mul(T::MIN_ASCII),
+                    self.bytes.len()
+                ),
+            ));
         }
-        let mut toks = self.ascii_tokens(k);
+        let mut c = Cursor { f: self, k: open };
+        let mut out = Vec::with_capacity(n);
         for i in 0..n {
-            for _ in 0..per {
-                let (at, t) = toks.next().ok_or_else(|| {
-                    self.err(
-                        self.bytes.len(),
-                        format!("list ends after {i} of {n} entries"),
-                    )
-                })?;
-                out.push(
-                    t.parse::<Real>()
-                        .map_err(|_| self.err(at, format!("expected a number, found '{t}'")))?,
-                );
-            }
-            for _ in 0..skip_after {
-                toks.next();
+            c.ws();
+            match c.peek() {
+                None => {
+                    return Err(c.fail(format!(
+                        "file ends after {i} of {n} entries (truncated?): expected {}",
+                        T::WHAT
+                    )))
+                }
+                Some(b')') => {
+                    return Err(c.fail(format!("list closed after {i} entries: its size says {n}")))
+                }
+                _ => out.push(T::from_ascii(&mut c, i)?),
             }
         }
+        c.ws();
+        match c.peek() {
+            Some(b')') => {}
+            None => {
+                return Err(c.fail(format!(
+                    "file ends before the ')' closing the list of {n} entries (truncated?)"
+                )))
+            }
+            _ => {
+                return Err(c.fail(format!(
+                    "expected ')' closing the list of {n} entries, found {} (more entries than its size?)",
+                    self.show(c.k)
+                )))
+            }
+        }
+        self.expect_end(c.k + 1)?;
+        Ok(out)
+    }
+
+    fn uniform_list<T: Elem>(&self, n: usize, open: usize) -> Result<Vec<T>, IoError> {
+        let mut c = Cursor { f: self, k: open };
+        c.ws();
+        let v = T::from_ascii(&mut c, 0)?;
+        c.expect(b'}', "'}' closing the uniform list value")?;
+        self.expect_end(c.k)?;
+        // the file cannot bound a uniform list's size: fail cleanly if memory cannot hold it
+        let mut out = Vec::new();
+        out.try_reserve_exact(n).map_err(|_| {
+            self.err(
+                open,
+                format!("uniform list of {n} entries: cannot allocate its memory"),
+            )
+        })?;
+        out.resize(n, v);
         Ok(out)
     }
 }
 
-fn to_vec3(flat: Vec<Real>) -> Vec<Vec3> {
-    flat.chunks_exact(3)
-        .map(|c| Vec3::new(c[0], c[1], c[2]))
-        .collect()
+/// A position in an ascii list body.
+struct Cursor<'a> {
+    f: &'a FieldFile,
+    k: usize,
+}
+
+impl<'a> Cursor<'a> {
+    #[inline]
+    fn ws(&mut self) {
+        let b = &self.f.bytes;
+        while self.k < b.len() && b[self.k].is_ascii_whitespace() {
+            self.k += 1;
+        }
+        if self.k < b.len() && b[self.k] == b'/' {
+            self.k = self.f.skip_ws(self.k);
+        }
+    }
+
+    #[inline]
+    fn peek(&self) -> Option<u8> {
+        self.f.bytes.get(self.k).copied()
+    }
+
+    fn fail(&self, msg: String) -> IoError {
+        self.f.err(self.k, msg)
+    }
+
+    #[inline]
+    fn expect(&mut self, c: u8, what: &str) -> Result<(), IoError> {
+        self.ws();
+        if self.peek() == Some(c) {
+            self.k += 1;
+            return Ok(());
+        }
+        Err(self.fail(format!("expected {what}, found {}", self.f.show(self.k))))
+    }
+
+    /// The token at the cursor (after whitespace), up to the next separator.
+    #[inline]
+    fn token(&mut self) -> (usize, &'a [u8]) {
+        self.ws();
+        let b: &'a [u8] = &self.f.bytes;
+        let s = self.k;
+        while self.k < b.len() && !is_sep(b[self.k]) {
+            self.k += 1;
+        }
+        (s, &b[s..self.k])
+    }
+
+    fn bad_token(&self, at: usize, t: &[u8], i: usize, what: &str) -> IoError {
+        let found = if t.is_empty() {
+            self.f.show(at)
+        } else if t.iter().all(|c| c.is_ascii_graphic()) {
+            format!("'{}'", String::from_utf8_lossy(&t[..t.len().min(40)]))
+        } else {
+            "binary data (the header says ascii: is the body binary?)".into()
+        };
+        self.f
+            .err(at, format!("entry {i}: expected {what}, found {found}"))
+    }
+
+    #[inline]
+    fn real(&mut self, i: usize) -> Result<Real, IoError> {
+        let (at, t) = self.token();
+        match std::str::from_utf8(t)
+            .ok()
+            .and_then(|s| s.parse::<Real>().ok())
+        {
+            Some(v) if v.is_finite() => Ok(v),
+            _ => Err(self.bad_real(at, t, i)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn bad_real(&self, at: usize, t: &[u8], i: usize) -> IoError {
+        let s = String::from_utf8_lossy(t);
+        let why = match (s.parse::<Real>(), s.parse::<f64>()) {
+            (Err(_), _) => return self.bad_token(at, t, i, "a number"),
+            (Ok(_), Ok(d)) if d.is_finite() => "overflows single precision",
+            _ => "is not finite",
+        };
+        self.f.err(
+            at,
+            format!("entry {i}: value '{s}' {why}: expected a finite number"),
+        )
+    }
+
+    #[inline]
+    fn label(&mut self, i: usize, what: &str) -> Result<u32, IoError> {
+        let (at, t) = self.token();
+        if !t.is_empty() && t.len() <= 10 && t.iter().all(u8::is_ascii_digit) {
+            let v = t.iter().fold(0u64, |v, &d| v * 10 + (d - b'0') as u64);
+            if v <= MAX_LABEL {
+                return Ok(v as u32);
+            }
+        }
+        Err(self.bad_label(at, t, i, what))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn bad_label(&self, at: usize, t: &[u8], i: usize, what: &str) -> IoError {
+        let s = String::from_utf8_lossy(t);
+        let why = if t.first() == Some(&b'-') && s.parse::<i64>().is_ok() {
+            "is negative"
+        } else if s.parse::<u128>().is_ok() {
+            "exceeds the 32-bit label range"
+        } else {
+            return self.bad_token(at, t, i, &format!("{what} (a non-negative integer)"));
+        };
+        self.f.err(
+            at,
+            format!("entry {i}: {what} '{s}' {why}: expected 0 ≤ label ≤ {MAX_LABEL}"),
+        )
+    }
+
+    #[inline]
+    fn vec3(&mut self, i: usize) -> Result<Vec3, IoError> {
+        self.ws();
+        if self.peek() != Some(b'(') {
+            return Err(self.bad_bracket(i, "'(' opening a vector"));
+        }
+        self.k += 1;
+        let v = Vec3::new(self.real(i)?, self.real(i)?, self.real(i)?);
+        self.ws();
+        if self.peek() != Some(b')') {
+            return Err(self.bad_bracket(i, "')' closing the vector after 3 components"));
+        }
+        self.k += 1;
+        Ok(v)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn bad_bracket(&self, i: usize, what: &str) -> IoError {
+        let truncated = if self.k >= self.f.bytes.len() {
+            " (truncated?)"
+        } else {
+            ""
+        };
+        self.fail(format!(
+            "entry {i}: expected {what}, found {}{truncated}",
+            self.f.show(self.k)
+        ))
+    }
+}
+
+/// An element type the reader knows: its binary size and the shortest ascii form.
+trait Elem: Copy {
+    /// bytes of one binary element
+    const BYTES: usize;
+    /// least ascii bytes of one entry with its separator, to bound a declared size by the file
+    const MIN_ASCII: usize;
+    /// what an entry looks like, for messages
+    const WHAT: &'static str;
+    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError>;
+    /// the element as stored, whatever its value
+    fn from_binary_unchecked(b: &[u8]) -> Self;
+    /// whether a value decoded by `from_binary_unchecked` is acceptable
+    fn is_valid(&self) -> bool;
+    /// why `b` is not an acceptable element
+    fn from_binary(b: &[u8]) -> Result<Self, String>;
+}
+
+fn binary_real(b: &[u8]) -> Result<Real, String> {
+    let d = f64::from_le_bytes(b.try_into().unwrap());
+    let v = d as Real;
+    if v.is_finite() {
+        Ok(v)
+    } else if d.is_finite() {
+        Err(format!(
+            "value {d:e} overflows single precision: expected a finite number"
+        ))
+    } else {
+        Err(format!(
+            "value {d} (bits {:#018x}) is not finite: expected a finite number",
+            d.to_bits()
+        ))
+    }
+}
+
+impl Elem for Real {
+    const BYTES: usize = 8;
+    const MIN_ASCII: usize = 2;
+    const WHAT: &'static str = "a number";
+    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
+        c.real(i)
+    }
+    fn from_binary_unchecked(b: &[u8]) -> Self {
+        f64::from_le_bytes(b.try_into().unwrap()) as Real
+    }
+    fn is_valid(&self) -> bool {
+        self.is_finite()
+    }
+    fn from_binary(b: &[u8]) -> Result<Self, String> {
+        binary_real(b)
+    }
+}
+
+impl Elem for Vec3 {
+    const BYTES: usize = 24;
+    const MIN_ASCII: usize = "(0 0 0)".len();
+    const WHAT: &'static str = "a vector '(x y z)'";
+    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
+        c.vec3(i)
+    }
+    fn from_binary_unchecked(b: &[u8]) -> Self {
+        Vec3::from_fn(|j, _| Real::from_binary_unchecked(&b[8 * j..8 * j + 8]))
+    }
+    fn is_valid(&self) -> bool {
+        self.iter().all(|c| c.is_finite())
+    }
+    fn from_binary(b: &[u8]) -> Result<Self, String> {
+        let comp =
+            |j: usize| binary_real(&b[8 * j..8 * j + 8]).map_err(|e| format!("component {j}: {e}"));
+        Ok(Vec3::new(comp(0)?, comp(1)?, comp(2)?))
+    }
+}
+
+impl Elem for u32 {
+    const BYTES: usize = 4;
+    const MIN_ASCII: usize = 2;
+    const WHAT: &'static str = "a label";
+    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
+        c.label(i, "label")
+    }
+    fn from_binary_unchecked(b: &[u8]) -> Self {
+        i32::from_le_bytes(b.try_into().unwrap()) as u32
+    }
+    fn is_valid(&self) -> bool {
+        *self <= MAX_LABEL as u32
+    }
+    fn from_binary(b: &[u8]) -> Result<Self, String> {
+        let v = i32::from_le_bytes(b.try_into().unwrap());
+        u32::try_from(v)
+            .map_err(|_| format!("label {v} is negative: expected 0 ≤ label ≤ {MAX_LABEL}"))
+    }
+}
+
+/// A classic `positions` entry, `(x y z) celli`.
+#[derive(Clone, Copy)]
+struct Position(Vec3);
+
+impl Elem for Position {
+    const BYTES: usize = 0; // binary positions are refused before reading
+    const MIN_ASCII: usize = "(0 0 0) 0".len();
+    const WHAT: &'static str = "a position '(x y z) celli'";
+    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
+        let x = c.vec3(i)?;
+        c.label(i, "cell label after '(x y z)'")?;
+        Ok(Position(x))
+    }
+    fn from_binary_unchecked(_: &[u8]) -> Self {
+        unreachable!("binary positions are refused before reading")
+    }
+    fn is_valid(&self) -> bool {
+        true
+    }
+    fn from_binary(_: &[u8]) -> Result<Self, String> {
+        unreachable!("binary positions are refused before reading")
+    }
 }
 
 /// Reads a classic-format `positions` file (`(x y z) celli` per particle).
 pub fn read_positions(path: &Path) -> Result<Vec<Vec3>, IoError> {
     let f = FieldFile::open(path)?;
     if f.binary {
-        return Err(f.err(1, "binary positions are not supported; write them as ascii"));
+        return Err(f.err(
+            1,
+            "binary positions are not supported: expected 'format ascii;' (sphwater writes positions as ascii)",
+        ));
     }
-    Ok(to_vec3(f.reals(3, 1)?))
+    Ok(f.read::<Position>()?.into_iter().map(|p| p.0).collect())
 }
 
 /// Reads a `vectorField` (ascii or binary).
 pub fn read_vector_field(path: &Path) -> Result<Vec<Vec3>, IoError> {
-    Ok(to_vec3(FieldFile::open(path)?.reals(3, 0)?))
+    FieldFile::open(path)?.read()
 }
 
 /// Reads a `scalarField` (ascii or binary).
 pub fn read_scalar_field(path: &Path) -> Result<Vec<Real>, IoError> {
-    FieldFile::open(path)?.reals(1, 0)
+    FieldFile::open(path)?.read()
 }
 
 /// Reads a `labelField` (ascii or binary).
 pub fn read_label_field(path: &Path) -> Result<Vec<u32>, IoError> {
-    let f = FieldFile::open(path)?;
-    let (n, k) = f.list_start()?;
-    if f.binary {
-        let need = n * 4;
-        if k + need > f.bytes.len() {
-            return Err(f.err(k, format!("binary list of {n} labels is truncated")));
-        }
-        return Ok(f.bytes[k..k + need]
-            .chunks_exact(4)
-            .map(|c| i32::from_le_bytes(c.try_into().unwrap()) as u32)
-            .collect());
-    }
-    let mut out = Vec::with_capacity(n);
-    let mut toks = f.ascii_tokens(k);
-    for i in 0..n {
-        let (at, t) = toks
-            .next()
-            .ok_or_else(|| f.err(f.bytes.len(), format!("list ends after {i} of {n} labels")))?;
-        out.push(
-            t.parse::<u32>()
-                .map_err(|_| f.err(at, format!("expected a non-negative label, found '{t}'")))?,
-        );
-    }
-    Ok(out)
+    FieldFile::open(path)?.read()
 }
 
 /// Writes `<time>/uniform/time` as OpenFOAM does (value, name, index, deltaT, deltaT0).
