@@ -1,5 +1,9 @@
 //! The particle state, one array per attribute (struct of arrays), and lattice seeding.
 
+/// The most particles a case may hold (seeded or read back at a restart): 50 M particles
+/// take about 25 GB of solver state at ~500 bytes each, beyond a workstation.
+pub const MAX_PARTICLES: usize = 50_000_000;
+
 use crate::math::{Real, Vec3};
 
 /// All per-particle state that a restart needs. Arrays are kept in cell-sorted order; `id`

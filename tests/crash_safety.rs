@@ -243,7 +243,7 @@ fn sigterm_writes_a_last_folder_and_the_restart_matches_an_uninterrupted_run() {
 
     let (_t1, dir) = tiny_case();
     longer(&dir);
-    let mut child = Command::new(bin("sph-solve"))
+    let child = Command::new(bin("sph-solve"))
         .arg("-q")
         .arg(&dir)
         .arg("--threads")

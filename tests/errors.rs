@@ -273,3 +273,134 @@ fn dfsph_rejects_the_methods_it_cannot_use() {
         "{err}"
     );
 }
+
+#[test]
+fn names_that_would_become_paths_outside_the_case_are_errors() {
+    // cloudName, a function object's name and the surface name become file or folder names
+    let cases: [(&str, &str, &str); 3] = [
+        ("system/sphDict", "cloudName", "\"../../x\""),
+        ("system/sphDict", "cloudName", "\"/tmp/abs\""),
+        (
+            "system/controlDict",
+            "functions",
+            "{ \"../../escape/probes\" { type probes; fields (p); probeLocations ((0.1 0.01 0.07)); } }",
+        ),
+    ];
+    for (file, key, value) in cases {
+        let (_t, dir) = copy_case("damBreak");
+        set_entry(&dir.join(file), key, value);
+        let (code, err) = run("sph-solve", &dir);
+        assert_eq!(code, 1, "{key} {value}");
+        assert!(
+            err.contains(&format!("{file}:")) && err.contains("single name without folders"),
+            "{err}"
+        );
+        assert!(time_folders(&dir).is_empty(), "nothing written");
+        assert!(
+            !dir.join("postProcessing").exists() && !dir.parent().unwrap().join("escape").exists()
+        );
+    }
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.02");
+    set_entry(&dir.join("system/controlDict"), "endTime", "0.002");
+    assert_eq!(run("sph-solve", &dir).0, 0);
+    std::fs::write(
+        dir.join("system/surfaceDict"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object surfaceDict; }\nname \"../../surf\";\n",
+    )
+    .unwrap();
+    let (code, err) = run("sph-surface", &dir);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("system/surfaceDict:") && err.contains("single name"),
+        "{err}"
+    );
+}
+
+#[test]
+fn physical_constants_and_stiffness_out_of_range_are_errors_at_read_time() {
+    let cases: [(&str, &str, &str, &str); 7] = [
+        (
+            "constant/physicalProperties",
+            "rho",
+            "[1 -3 0 0 0 0 0] 1e39",
+            "[0.001, 100000]",
+        ),
+        (
+            "constant/physicalProperties",
+            "nu",
+            "[0 2 -1 0 0 0 0] -1e-6",
+            "nu",
+        ),
+        ("constant/g", "value", "(0 -1e400 0)", "gravity"),
+        (
+            "system/sphDict",
+            "equationOfState",
+            "{ type tait; soundSpeed 1e20; }",
+            "soundSpeed",
+        ),
+        (
+            "system/sphDict",
+            "equationOfState",
+            "{ type idealGas; k -25; }",
+            "'k'",
+        ),
+        ("system/controlDict", "timePrecision", "0", "1 to 17"),
+        ("system/controlDict", "writePrecision", "40", "1 to 17"),
+    ];
+    for (file, key, value, says) in cases {
+        let (_t, dir) = copy_case("damBreak");
+        set_entry(&dir.join(file), key, value);
+        let (code, err) = run("sph-solve", &dir);
+        assert_eq!(code, 1, "{key} {value}");
+        assert!(
+            err.contains(&format!("{file}:")) && err.contains(says),
+            "{err}"
+        );
+        assert!(time_folders(&dir).is_empty(), "nothing written at step 1");
+    }
+}
+
+#[test]
+fn surface_options_and_time_selections_are_checked() {
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.02");
+    set_entry(&dir.join("system/controlDict"), "endTime", "0.004");
+    set_entry(&dir.join("system/controlDict"), "writeInterval", "0.002");
+    assert_eq!(run("sph-solve", &dir).0, 0);
+    let surface = |args: &[&str]| {
+        let out = Command::new(bin("sph-surface"))
+            .arg(&dir)
+            .arg("-q")
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        println!(
+            "sph-surface {args:?} → exit {:?}: {}",
+            out.status.code(),
+            err.trim()
+        );
+        (out.status.code().unwrap_or(-1), err)
+    };
+    let (code, err) = surface(&["--rho0=-1000"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--rho0") && err.contains("-1000"), "{err}");
+    let (code, err) = surface(&["--cell-size=0"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--cell-size"), "{err}");
+    // a malformed selection says so; one that matches nothing lists the times there are
+    let (code, err) = surface(&["--time", "0.1:x"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("'x'") && err.contains("expected a time"),
+        "{err}"
+    );
+    let (code, err) = surface(&["--time", "5"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("0 0.002 0.004"), "{err}");
+    assert!(
+        !dir.join("VTK/surface.vtp.series").exists(),
+        "nothing written"
+    );
+}

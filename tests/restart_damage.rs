@@ -724,6 +724,7 @@ fn restart_from_a_truncated_positions_file_exits_1_naming_it() {
         &sphwater::app::SolveOptions {
             threads: Some(1),
             quiet: true,
+            ..Default::default()
         },
     )
     .expect_err("damaged restart refused");

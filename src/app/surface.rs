@@ -102,34 +102,35 @@ enum TimePart {
 
 /// Parses OpenFOAM's `-time` syntax: `T`, `T1:T2`, `:T`, `T:`, comma-separated.
 fn parse_time_spec(spec: &str) -> Result<Vec<TimePart>> {
-    let bad = |part: &str, what: &str| {
+    let bad = |what: String| {
         Error::Usage(format!(
-            "-time '{spec}': {what} '{part}'; expected a time T, a range T1:T2, :T or T:, or a comma-separated list of these"
+            "-time '{spec}': {what}; expected a time T, a range T1:T2, :T or T:, or a comma-separated list of these"
         ))
     };
-    let time = |part: &str, x: &str| -> Result<f64> {
-        crate::app::solve::parse_time_name(x.trim()).ok_or_else(|| bad(part, "not a time in"))
+    let time = |x: &str| -> Result<f64> {
+        crate::app::solve::parse_time_name(x.trim())
+            .ok_or_else(|| bad(format!("'{}' is not a time", x.trim())))
     };
     spec.split(',')
         .map(|part| {
             let part = part.trim();
             if part.is_empty() {
-                return Err(bad(part, "an empty part"));
+                return Err(bad("an empty part".into()));
             }
             Ok(match part.split_once(':') {
                 Some((a, b)) => TimePart::Range(
                     if a.trim().is_empty() {
                         f64::MIN
                     } else {
-                        time(part, a)?
+                        time(a)?
                     },
                     if b.trim().is_empty() {
                         f64::MAX
                     } else {
-                        time(part, b)?
+                        time(b)?
                     },
                 ),
-                None => TimePart::At(time(part, part)?),
+                None => TimePart::At(time(part)?),
             })
         })
         .collect()

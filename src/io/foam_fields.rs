@@ -574,7 +574,18 @@ impl FieldFile {
         let v = T::from_ascii(&mut c, 0)?;
         c.expect(b'}', "'}' closing the uniform list value")?;
         self.expect_end(c.k)?;
-        // the file cannot bound a uniform list's size: fail cleanly if memory cannot hold it
+        // the file cannot bound a uniform list's size: the particle limit of the seeding
+        // bounds it (a restart holds no more particles than a case may seed), and an
+        // allocation that still fails is an error, not an abort
+        let max = crate::particles::MAX_PARTICLES;
+        if n > max {
+            return Err(self.err(
+                open,
+                format!(
+                    "uniform list of {n} entries: more than the {max} particles a case may hold"
+                ),
+            ));
+        }
         let mut out = Vec::new();
         out.try_reserve_exact(n).map_err(|_| {
             self.err(
