@@ -2,6 +2,14 @@
 //! initial velocity) and solid box obstacles — the blockMesh/setFields idea for particles.
 //! Particles are seeded on one lattice aligned with the domain's lower corner,
 //! `min + (i + ½) Δx`, so blocks never overlap particles and none lies within Δx/2 of a wall.
+//!
+//! Seeding is bounded in two ways. Before anything is allocated, [`Geometry::check_seeding`]
+//! estimates the particle count from the blocks' volumes (inside the domain) over `Δx³` and
+//! refuses more than [`MAX_SEED_PARTICLES`]; and [`Geometry::seed`] visits only the lattice
+//! points inside the blocks' bounding boxes, not the whole domain (a 5 cm block in a 20 m
+//! domain costs what the block costs). The lattice stays anchored at the domain's corner and
+//! the points are still visited in lattice order, so the particles and their order are those
+//! of a sweep over the whole domain.
 
 use super::foam::{Dict, FoamError, Value};
 pub use crate::math::Aabb;
@@ -30,6 +38,33 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// Axis-aligned box holding the shape.
+    fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Mesh(m) => m.bounds,
+            Shape::Box(b) => *b,
+            Shape::Sphere { centre, radius } => Aabb {
+                min: centre - Vec3::repeat(*radius),
+                max: centre + Vec3::repeat(*radius),
+            },
+        }
+    }
+    /// The fraction of its bounding box the shape fills (for the particle estimate).
+    fn fill_fraction(&self) -> f64 {
+        match self {
+            Shape::Box(_) => 1.0,
+            Shape::Sphere { .. } => std::f64::consts::PI / 6.0,
+            Shape::Mesh(m) => {
+                let b = m.bounds;
+                let v: f64 = (0..3).map(|k| (b.max[k] - b.min[k]) as f64).product();
+                if v > 0.0 {
+                    (m.signed_volume().abs() / v).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
     fn contains(&self, x: &Vec3) -> bool {
         match self {
             Shape::Mesh(m) => m.contains(x),
@@ -61,6 +96,36 @@ impl Shape {
             Shape::Sphere { centre, radius } => centre.dot(up) + radius,
         }
     }
+}
+
+/// The most particles a seeding may create. A particle costs the solver 250–500 bytes
+/// (measured `bytes_per_particle` of the shipped cases) and the seeding lattice about as much
+/// again while it is built, so 5·10⁷ particles need some 25–50 GB: beyond any machine this is
+/// run on, and far beyond the shipped cases (≤ 3·10⁴).
+pub const MAX_SEED_PARTICLES: f64 = 5.0e7;
+
+/// The most lattice points a boundary-particle sampling may classify (2 bytes each, ≈ 4 GB):
+/// the shipped cases need ≤ 2.3·10⁶ (damBreak at its benchmark spacing 2.8 mm).
+pub const MAX_WALL_LATTICE_POINTS: f64 = 2.0e9;
+
+/// Lattice index ranges `[lo, hi)` per axis, one per block (empty ranges for blocks outside).
+type IndexBox = [[usize; 2]; 3];
+
+/// Merged, ascending union of half-open ranges (`buf` is reused).
+fn merge_ranges(ranges: impl Iterator<Item = [usize; 2]>, buf: &mut Vec<[usize; 2]>) {
+    buf.clear();
+    buf.extend(ranges.filter(|r| r[0] < r[1]));
+    buf.sort_unstable();
+    let mut w = 0;
+    for r in 0..buf.len() {
+        if w > 0 && buf[r][0] <= buf[w - 1][1] {
+            buf[w - 1][1] = buf[w - 1][1].max(buf[r][1]);
+        } else {
+            buf[w] = buf[r];
+            w += 1;
+        }
+    }
+    buf.truncate(w);
 }
 
 /// A named fluid block.
@@ -215,31 +280,159 @@ impl Geometry {
         })
     }
 
+    /// Points of the seeding lattice of spacing `dx` along each axis (the formula of
+    /// [`Geometry::seed`], in its precision).
+    fn lattice_dims(&self, dx: Real) -> [usize; 3] {
+        let d = &self.domain;
+        [0, 1, 2].map(|k| ((d.max[k] - d.min[k]) / dx).floor() as usize)
+    }
+
+    /// The lattice indices whose points may lie in each block: its bounding box, widened by
+    /// one point against rounding, clipped to the lattice. The inside test decides the rest.
+    fn index_boxes(&self, dx: Real) -> Vec<IndexBox> {
+        let dims = self.lattice_dims(dx);
+        let d = &self.domain;
+        self.fluid
+            .iter()
+            .map(|b| {
+                let bb = b.shape.bounds();
+                [0, 1, 2].map(|k| {
+                    // x_i = min + (i + ½) Δx lies in [lo, hi] for i ∈ [(lo − min)/Δx − ½, (hi − min)/Δx − ½]
+                    let (o, h) = (d.min[k] as f64, dx as f64);
+                    let n = dims[k] as f64;
+                    let lo = ((bb.min[k] as f64 - o) / h - 0.5).floor() - 1.0;
+                    let hi = ((bb.max[k] as f64 - o) / h - 0.5).ceil() + 2.0;
+                    // NaN (a degenerate surface) clamps to an empty range
+                    let c = |v: f64| {
+                        if v.is_nan() {
+                            0
+                        } else {
+                            v.clamp(0.0, n) as usize
+                        }
+                    };
+                    [c(lo), c(hi)]
+                })
+            })
+            .collect()
+    }
+
+    /// The expected particle count of a seeding at spacing `dx`: each block's lattice points
+    /// inside the domain times the fraction of its bounding box it fills (overlaps and
+    /// obstacles are not subtracted, so it errs high), and the lattice points
+    /// [`Geometry::seed`] will visit.
+    pub fn estimate_particles(&self, dx: Real) -> (f64, f64) {
+        let boxes = self.index_boxes(dx);
+        let count = |b: &IndexBox| b.iter().map(|r| (r[1] - r[0]) as f64).product::<f64>();
+        let visited: f64 = boxes.iter().map(count).sum();
+        let particles = boxes
+            .iter()
+            .zip(&self.fluid)
+            .map(|(b, f)| count(b) * f.shape.fill_fraction())
+            .sum();
+        (particles, visited)
+    }
+
+    /// Refuses a seeding above [`MAX_SEED_PARTICLES`] before anything is allocated; the
+    /// message gives the estimate, the limit and the spacing that would fit. Returns the
+    /// estimate.
+    pub fn check_seeding(&self, dx: Real) -> Result<f64, String> {
+        if !(dx > 0.0 && dx.is_finite()) {
+            return Err(format!("{dx} m must be positive"));
+        }
+        let (particles, visited) = self.estimate_particles(dx);
+        // a mesh block may fill little of its bounding box: the sweep over the box is bounded
+        // too, at a few tests per allowed particle (a sphere needs 6/π ≈ 1.9)
+        let over = (particles / MAX_SEED_PARTICLES).max(visited / (8.0 * MAX_SEED_PARTICLES));
+        if over > 1.0 {
+            let fit = dx as f64 * over.cbrt();
+            return Err(format!(
+                "{dx} m would seed about {particles:.3e} particles from the fluid \
+                 blocks of system/geometryDict (their volume over Δx³; {visited:.3e} lattice points \
+                 to test), above the limit of {MAX_SEED_PARTICLES:.0e} particles (about 25–50 GB); \
+                 expected a particleSpacing of at least {fit:.2e} m for these blocks, or smaller \
+                 fluid blocks"
+            ));
+        }
+        Ok(particles)
+    }
+
+    /// Refuses a boundary-particle sampling (`boundary akinci2012`) whose cost is out of reach:
+    /// the sampling classifies every point of the domain's lattice extended by `layers`
+    /// (2 bytes each), so it is bounded by [`MAX_WALL_LATTICE_POINTS`], and the walls'
+    /// particles (faces' area over Δx², times the layers; obstacles by their boxes) by
+    /// [`MAX_SEED_PARTICLES`].
+    pub fn check_wall_sampling(&self, dx: Real, layers: usize) -> Result<(), String> {
+        let l = layers as f64;
+        let dims = self.lattice_dims(dx).map(|n| n as f64 + 2.0 * l);
+        let points: f64 = dims.iter().product();
+        let area = |b: &Aabb| {
+            let e = [0, 1, 2].map(|k| (b.max[k] - b.min[k]) as f64);
+            2.0 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0])
+        };
+        let solid_area: f64 = area(&self.domain)
+            + self
+                .obstacles
+                .iter()
+                .map(|(_, o)| match o {
+                    Solid::Box(b) => area(b),
+                    Solid::Mesh(m) => area(&m.bounds),
+                })
+                .sum::<f64>();
+        let particles = solid_area * l / (dx as f64 * dx as f64);
+        if points > MAX_WALL_LATTICE_POINTS || particles > MAX_SEED_PARTICLES {
+            return Err(format!(
+                "boundary akinci2012 at particleSpacing {dx} m would sample about {particles:.3e} \
+                 wall particles from {points:.3e} lattice points of the domain of \
+                 system/geometryDict; the limits are {MAX_SEED_PARTICLES:.0e} particles and \
+                 {MAX_WALL_LATTICE_POINTS:.0e} lattice points (about 4 GB); expected a smaller \
+                 domain, a coarser particleSpacing or boundary penalty (which needs no wall \
+                 particles)"
+            ));
+        }
+        Ok(())
+    }
+
     /// Seeds particles on the lattice of spacing `dx`: a lattice point becomes a particle of the
     /// first block containing it, unless it belongs to an obstacle
-    /// ([`Solid::holds_lattice_point`], shared with the boundary sampling) or lies outside the domain. Particles are created in lattice order (x fastest),
-    /// ids 0..N−1; the second vector holds each particle's block index.
+    /// ([`Solid::holds_lattice_point`], shared with the boundary sampling) or lies outside the
+    /// domain. Particles are created in lattice order (x fastest), ids 0..N−1; the second vector
+    /// holds each particle's block index. Only the points in the union of the blocks' bounding
+    /// boxes are visited, still in lattice order, so the result is that of a sweep over the
+    /// whole domain. Call [`Geometry::check_seeding`] first: this allocates what it seeds.
     pub fn seed(&self, dx: Real, rho0: Real) -> (ParticleSet, Vec<u32>) {
         let mut set = ParticleSet::default();
         let mut block_of = Vec::new();
         let d = &self.domain;
-        let n = |k: usize| ((d.max[k] - d.min[k]) / dx).floor() as usize;
-        let (nx, ny, nz) = (n(0), n(1), n(2));
-        for k in 0..nz {
-            for j in 0..ny {
-                for i in 0..nx {
-                    let x =
-                        d.min + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dx;
-                    let Some(bi) = self.fluid.iter().position(|b| b.shape.contains(&x)) else {
-                        continue;
-                    };
-                    let in_solid = self
-                        .obstacles
-                        .iter()
-                        .any(|(_, o)| o.holds_lattice_point(&x, dx));
-                    if !in_solid {
-                        set.push(x, self.fluid[bi].velocity, rho0);
-                        block_of.push(bi as u32);
+        let boxes = self.index_boxes(dx);
+        let inside = |r: &[usize; 2], v: usize| r[0] <= v && v < r[1];
+        let (mut zs, mut ys, mut xs) = (Vec::new(), Vec::new(), Vec::new());
+        merge_ranges(boxes.iter().map(|b| b[2]), &mut zs);
+        for &[k0, k1] in &zs {
+            for k in k0..k1 {
+                let in_k = || boxes.iter().filter(move |b| inside(&b[2], k));
+                merge_ranges(in_k().map(|b| b[1]), &mut ys);
+                for &[j0, j1] in &ys {
+                    for j in j0..j1 {
+                        merge_ranges(in_k().filter(|b| inside(&b[1], j)).map(|b| b[0]), &mut xs);
+                        for &[i0, i1] in &xs {
+                            for i in i0..i1 {
+                                let x = d.min
+                                    + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5)
+                                        * dx;
+                                let Some(bi) = self.fluid.iter().position(|b| b.shape.contains(&x))
+                                else {
+                                    continue;
+                                };
+                                let in_solid = self
+                                    .obstacles
+                                    .iter()
+                                    .any(|(_, o)| o.holds_lattice_point(&x, dx));
+                                if !in_solid {
+                                    set.push(x, self.fluid[bi].velocity, rho0);
+                                    block_of.push(bi as u32);
+                                }
+                            }
+                        }
                     }
                 }
             }
@@ -279,5 +472,96 @@ impl Geometry {
             .iter()
             .map(|b| b.shape.top(&up) + floor)
             .fold(0.0, Real::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sweep over the whole domain that [`Geometry::seed`] replaced: the reference.
+    fn full_sweep(g: &Geometry, dx: Real, rho0: Real) -> (ParticleSet, Vec<u32>) {
+        let mut set = ParticleSet::default();
+        let mut block_of = Vec::new();
+        let d = &g.domain;
+        let [nx, ny, nz] = g.lattice_dims(dx);
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let x =
+                        d.min + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dx;
+                    let Some(bi) = g.fluid.iter().position(|b| b.shape.contains(&x)) else {
+                        continue;
+                    };
+                    if !g
+                        .obstacles
+                        .iter()
+                        .any(|(_, o)| o.holds_lattice_point(&x, dx))
+                    {
+                        set.push(x, g.fluid[bi].velocity, rho0);
+                        block_of.push(bi as u32);
+                    }
+                }
+            }
+        }
+        (set, block_of)
+    }
+
+    fn block(name: &str, shape: Shape, u: Real) -> FluidBlock {
+        FluidBlock {
+            name: name.into(),
+            shape,
+            velocity: Vec3::new(u, 0.0, 0.0),
+            hydrostatic: false,
+        }
+    }
+
+    fn aabb(min: [Real; 3], max: [Real; 3]) -> Aabb {
+        Aabb {
+            min: Vec3::from(min),
+            max: Vec3::from(max),
+        }
+    }
+
+    #[test]
+    fn seeding_the_blocks_boxes_equals_the_full_domain_sweep() {
+        // overlapping boxes (first block wins), a sphere poking out of the domain, a block
+        // beyond the domain, an obstacle through a block, an off-lattice domain corner
+        let g = Geometry {
+            domain: aabb([-0.013, 0.0, 0.002], [0.5, 0.31, 0.2]),
+            fluid: vec![
+                block("a", Shape::Box(aabb([0.0, 0.0, 0.0], [0.2, 0.1, 0.1])), 1.0),
+                block(
+                    "b",
+                    Shape::Box(aabb([0.15, 0.05, 0.05], [0.3, 0.3, 0.15])),
+                    2.0,
+                ),
+                block(
+                    "c",
+                    Shape::Sphere {
+                        centre: Vec3::new(0.45, 0.28, 0.1),
+                        radius: 0.07,
+                    },
+                    3.0,
+                ),
+                block("d", Shape::Box(aabb([0.6, 0.0, 0.0], [0.7, 0.1, 0.1])), 4.0),
+            ],
+            obstacles: vec![(
+                "o".into(),
+                Solid::Box(aabb([0.1, 0.0, 0.0], [0.12, 0.2, 0.2])),
+            )],
+        };
+        for dx in [0.01, 0.0073, 0.023] {
+            let (a, ba) = g.seed(dx, 1000.0);
+            let (b, bb) = full_sweep(&g, dx, 1000.0);
+            println!("dx {dx}: {} particles, reference {}", a.len(), b.len());
+            assert!(!a.is_empty());
+            assert_eq!(ba, bb, "block of each particle");
+            assert_eq!(a.x, b.x, "positions, in the same order");
+            assert_eq!(a.v, b.v);
+            let (est, visited) = g.estimate_particles(dx);
+            println!("  estimate {est:.0} particles, {visited:.0} lattice points visited");
+            assert!(est >= a.len() as f64, "the estimate errs high");
+        }
     }
 }

@@ -1,6 +1,9 @@
 //! The case directory: the FoamFile dictionary parser and the typed, validated set-up read
 //! from `system/controlDict`, `system/sphDict`, `system/geometryDict`,
 //! `constant/physicalProperties` and `constant/g`, plus OpenFOAM time-folder naming.
+//! Opening a case also runs the size guards of seeding ([`Geometry::check_seeding`],
+//! [`Geometry::check_wall_sampling`]), so a spacing far too fine for the blocks or the domain
+//! is refused with the estimate before any folder is read or written.
 
 pub mod control;
 pub mod foam;
@@ -142,6 +145,16 @@ impl Case {
             Geometry::from_dict(&foam::read_file(&dir.join("system/geometryDict"))?, dir)?;
         let sph_dict = foam::read_file(&dir.join("system/sphDict"))?;
         let sph = SphSettings::from_dict(&sph_dict, &physical, &geometry)?;
+        // the size guard runs here, before any folder is read or written: seeding at a far too
+        // fine spacing would otherwise run until memory is exhausted
+        geometry
+            .check_seeding(sph.spacing as crate::math::Real)
+            .map_err(|msg| sph_dict.error_at("particleSpacing", msg))?;
+        if let crate::solver::boundary::Boundary::Particles { layers } = &sph.methods.boundary {
+            geometry
+                .check_wall_sampling(sph.spacing as crate::math::Real, *layers)
+                .map_err(|msg| sph_dict.error_at("boundary", msg))?;
+        }
         let particles = matches!(
             sph.methods.boundary,
             crate::solver::boundary::Boundary::Particles { .. }

@@ -1,4 +1,4 @@
-//! Neighbour search: a uniform grid over cell-sorted particles.
+//! Neighbour search: a uniform grid over cell-sorted particles, bounded by the particles.
 //!
 //! Every step the particles are sorted by cell with a stable counting sort (O(N), serial, so the
 //! order never depends on the thread count); the particle arrays are then permuted into that
@@ -8,6 +8,28 @@
 //! uses cells of half the support radius, 25 shorter rows with about 40 % fewer candidates.
 //! No neighbour lists are stored, which keeps memory at a few bytes per particle.
 //!
+//! The box given to [`CellGrid::new`] (the solver's: the domain) only fixes the *lattice*: the
+//! origin and cell edge that decide which cell a point falls in, and the clamping of points
+//! outside the box into its border cells. Nothing is allocated over it. Each [`CellGrid::sort`]
+//! stores cells only where the particles are:
+//! * **dense window** — a `cell_start` table over the particles' current bounding box in cell
+//!   units (plus one empty cell of padding per side), when it has at most
+//!   [`DENSE_CELLS_PER_PARTICLE`] cells per particle (or [`DENSE_MIN_CELLS`] in all). A dense
+//!   table over the whole domain cost 7 GB for 1000 particles in a 6 m box;
+//! * **sparse** — otherwise (particles spread thinly over a large box): the sorted list of
+//!   occupied cells' lattice indices and their particle ranges; a query row is found by two
+//!   binary searches. This is the "sort by cell index" variant of compact cell tables
+//!   (Ihmsen, Akinci, Becker & Teschner 2011, "A parallel SPH implementation on multi-core
+//!   CPUs", Computer Graphics Forum 30(1), §4.2: index sort), chosen over their hashed
+//!   variant because a sorted list keeps the cells in lattice order, so nothing depends on a
+//!   hash function or on the thread count.
+//!
+//! Both layouts sort by the lattice index of the same lattice (cell coordinates are always
+//! computed from the box origin with one formula, never from the window's corner, so rounding
+//! cannot move a cell boundary) and visit the same rows in the same order: the particle order and
+//! every neighbour sequence are bit for bit those of a dense table over the whole box, whatever
+//! layout a step uses.
+//!
 //! Neighbours are always visited in the same order (z row, y row, then particle order), so sums
 //! over neighbours are reproducible bit for bit.
 
@@ -16,38 +38,69 @@ pub use lists::NeighborLists;
 
 use crate::math::{Real, Vec3};
 
-/// A uniform grid of cubic cells over an axis-aligned box, holding cell-sorted particle ranges.
+/// A dense window may hold up to this many cells per particle (4 bytes each). The shipped
+/// cases need at most ≈ 10 over their whole domain (cell = h/2 = Δx), so they always run dense.
+pub const DENSE_CELLS_PER_PARTICLE: usize = 32;
+/// A dense window of up to this many cells (256 KiB) is always allowed, whatever the count.
+pub const DENSE_MIN_CELLS: usize = 1 << 16;
+/// Largest lattice extent per axis: `2²¹` cells keep every lattice index below `2⁶³` (a `u64`
+/// key of the sparse layout); beyond that f32 positions could not resolve the cells anyway.
+const MAX_DIM: usize = 1 << 21;
+
+/// A uniform lattice of cubic cells holding cell-sorted particle ranges, stored only over the
+/// particles (see the module notes).
 #[derive(Debug, Clone)]
 pub struct CellGrid {
     origin: Vec3,
     cell: Real,
     inv_cell: Real,
+    /// Cells of the lattice along x, y, z (padding included); points beyond are clamped in.
     dims: [usize; 3],
-    /// `cell_start[c]..cell_start[c + 1]` are the (sorted) particles of cell `c`.
+    /// Cells per particle allowed in a dense window, and the window size always allowed.
+    dense_budget: (usize, usize),
+    /// `true`: the last sort used the sparse layout.
+    sparse: bool,
+    /// Dense window: its lowest and highest lattice cell per axis.
+    win_lo: [usize; 3],
+    win_hi: [usize; 3],
+    win_dims: [usize; 3],
+    /// Dense window: `cell_start[c]..cell_start[c + 1]` are the (sorted) particles of window
+    /// cell `c`.
     cell_start: Vec<u32>,
+    /// Dense window: per-particle cell index (sort scratch).
     cell_of: Vec<u32>,
+    /// Sparse: the occupied cells' lattice indices, ascending.
+    occupied: Vec<u64>,
+    /// Sparse: `occ_start[k]..occ_start[k + 1]` are the particles of `occupied[k]`.
+    occ_start: Vec<u32>,
+    /// Sparse: (lattice index, original particle index) pairs (sort scratch).
+    keyed: Vec<(u64, u32)>,
 }
 
 impl CellGrid {
-    /// A grid of cells of edge `cell` [m] covering `[lo, hi]`, padded by one cell on every side
-    /// so that queries at the box edge need no special case.
+    /// A lattice of cells of edge `cell` [m] covering `[lo, hi]`, padded by one cell on every
+    /// side so that queries at the box edge need no special case. Allocates nothing: cells are
+    /// stored by [`CellGrid::sort`], over the particles only.
     pub fn new(lo: Vec3, hi: Vec3, cell: Real) -> Self {
         assert!(cell > 0.0, "cell size must be positive");
         let origin = lo - Vec3::repeat(cell);
         let ext = hi - lo;
-        let dims = [
-            ((ext.x / cell).ceil() as usize).max(1) + 2,
-            ((ext.y / cell).ceil() as usize).max(1) + 2,
-            ((ext.z / cell).ceil() as usize).max(1) + 2,
-        ];
-        let n = dims[0] * dims[1] * dims[2];
+        let n = |e: Real| ((e / cell).ceil() as usize).clamp(1, MAX_DIM - 2) + 2;
         Self {
             origin,
             cell,
             inv_cell: 1.0 / cell,
-            dims,
-            cell_start: vec![0; n + 1],
+            dims: [n(ext.x), n(ext.y), n(ext.z)],
+            dense_budget: (DENSE_CELLS_PER_PARTICLE, DENSE_MIN_CELLS),
+            sparse: false,
+            win_lo: [0; 3],
+            win_hi: [0; 3],
+            win_dims: [1; 3],
+            cell_start: vec![0; 2],
             cell_of: Vec::new(),
+            occupied: Vec::new(),
+            occ_start: Vec::new(),
+            keyed: Vec::new(),
         }
     }
 
@@ -57,16 +110,29 @@ impl CellGrid {
         Self::new(lo, hi, cell)
     }
 
+    /// Changes the dense-window budget: at most `per_particle` cells per particle, or `min`
+    /// cells in all (`(0, 0)` forces the sparse layout; the results are the same either way).
+    pub fn with_dense_budget(mut self, per_particle: usize, min: usize) -> Self {
+        self.dense_budget = (per_particle, min);
+        self
+    }
+
     /// Cell edge length [m].
     pub fn cell_size(&self) -> Real {
         self.cell
     }
 
-    /// Number of cells along x, y, z (padding included).
+    /// Number of cells of the lattice along x, y, z (padding included).
     pub fn dims(&self) -> [usize; 3] {
         self.dims
     }
 
+    /// `true` when the last [`CellGrid::sort`] stored the occupied cells only (sparse layout).
+    pub fn is_sparse(&self) -> bool {
+        self.sparse
+    }
+
+    /// Lattice cell coordinate of `x` along `axis`: the one formula every layout uses.
     #[inline(always)]
     fn coord(&self, x: Real, axis: usize) -> usize {
         // clamp first: points outside the box are filed in the border cells; for a
@@ -75,23 +141,85 @@ impl CellGrid {
         (c as usize).min(self.dims[axis] - 1)
     }
 
-    /// Linear index of the cell holding `x` (x fastest).
+    /// Window cell coordinate: the lattice coordinate clamped into the dense window. The
+    /// window's border cells are empty padding (or the lattice's own border cells), so the
+    /// clamping drops no particle a lattice-wide table would have visited.
+    #[inline(always)]
+    fn wcoord(&self, x: Real, axis: usize) -> usize {
+        // the window lies inside the lattice, so its clamp includes the lattice's
+        let c = ((x - self.origin[axis]) * self.inv_cell).max(0.0);
+        (c as usize).clamp(self.win_lo[axis], self.win_hi[axis]) - self.win_lo[axis]
+    }
+
+    /// Linear lattice index of the cell holding `x` (x fastest). The sort orders particles by
+    /// it in either layout.
     #[inline(always)]
     pub fn cell_index(&self, x: &Vec3) -> usize {
         self.coord(x.x, 0) + self.dims[0] * (self.coord(x.y, 1) + self.dims[1] * self.coord(x.z, 2))
     }
 
-    /// Sorts the particles by cell with a stable counting sort. On return `perm[k]` is the old
-    /// index of the particle that goes to position `k`; permute every particle attribute with it
-    /// (see [`crate::particles::permute`]) before querying.
+    #[inline(always)]
+    fn window_index(&self, x: &Vec3) -> usize {
+        self.wcoord(x.x, 0)
+            + self.win_dims[0] * (self.wcoord(x.y, 1) + self.win_dims[1] * self.wcoord(x.z, 2))
+    }
+
+    /// Sorts the particles by cell (stable: particles of one cell keep their order). On return
+    /// `perm[k]` is the old index of the particle that goes to position `k`; permute every
+    /// particle attribute with it (see [`crate::particles::permute`]) before querying.
     pub fn sort(&mut self, positions: &[Vec3], perm: &mut Vec<u32>) {
+        let n = positions.len();
+        // the window: the particles' lattice cells (coord is monotonic, so the cells of the
+        // bounding box's corners bound them), padded by one cell where the lattice allows
+        let (lo, hi) = finite_bounding_box(positions);
+        let mut cells = 1usize;
+        for a in 0..3 {
+            let (l, h) = if n == 0 {
+                (0, 0)
+            } else {
+                (
+                    self.coord(lo[a], a).saturating_sub(1),
+                    (self.coord(hi[a], a) + 1).min(self.dims[a] - 1),
+                )
+            };
+            self.win_lo[a] = l;
+            self.win_hi[a] = h.max(l);
+            self.win_dims[a] = self.win_hi[a] - l + 1;
+            cells = cells.saturating_mul(self.win_dims[a]);
+        }
+        let (per, min) = self.dense_budget;
+        let budget = per.saturating_mul(n).max(min).min(u32::MAX as usize - 1);
+        self.sparse = cells > budget;
+        if self.sparse {
+            // the sparse layout works in lattice coordinates: its "window" is the lattice
+            self.win_lo = [0; 3];
+            self.win_hi = [0, 1, 2].map(|a| self.dims[a] - 1);
+            self.win_dims = self.dims;
+            self.sort_sparse(positions, perm);
+            // the dense buffers may have been sized for a window many times this one's
+            self.cell_start = vec![0; 2];
+            self.cell_of = Vec::new();
+        } else {
+            self.sort_dense(positions, cells, perm);
+            self.occupied = Vec::new();
+            self.occ_start = Vec::new();
+            self.keyed = Vec::new();
+        }
+    }
+
+    fn sort_dense(&mut self, positions: &[Vec3], cells: usize, perm: &mut Vec<u32>) {
         let n = positions.len();
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.clear();
-        cell_of.extend(positions.iter().map(|x| self.cell_index(x) as u32));
+        cell_of.extend(positions.iter().map(|x| self.window_index(x) as u32));
         self.cell_of = cell_of;
+        // a window far smaller than the largest one seen gives the memory back
+        if self.cell_start.capacity() > 4 * (cells + 1) + DENSE_MIN_CELLS {
+            self.cell_start = Vec::new();
+        }
         let starts = &mut self.cell_start;
-        starts.iter_mut().for_each(|s| *s = 0);
+        starts.clear();
+        starts.resize(cells + 1, 0);
         for &c in &self.cell_of {
             starts[c as usize + 1] += 1;
         }
@@ -115,6 +243,31 @@ impl CellGrid {
         self.cell_start[0] = 0;
     }
 
+    fn sort_sparse(&mut self, positions: &[Vec3], perm: &mut Vec<u32>) {
+        let mut keyed = std::mem::take(&mut self.keyed);
+        keyed.clear();
+        keyed.extend(
+            positions
+                .iter()
+                .enumerate()
+                .map(|(i, x)| (self.cell_index(x) as u64, i as u32)),
+        );
+        // the pairs are distinct, so any sort yields the stable order by cell
+        keyed.sort_unstable();
+        perm.clear();
+        perm.extend(keyed.iter().map(|&(_, i)| i));
+        self.occupied.clear();
+        self.occ_start.clear();
+        for (k, &(c, _)) in keyed.iter().enumerate() {
+            if self.occupied.last() != Some(&c) {
+                self.occupied.push(c);
+                self.occ_start.push(k as u32);
+            }
+        }
+        self.occ_start.push(keyed.len() as u32);
+        self.keyed = keyed;
+    }
+
     /// Calls `f(range)` for each contiguous slice of sorted particles whose cells intersect the
     /// cube of half-width `radius` around `x`.
     #[inline(always)]
@@ -124,23 +277,45 @@ impl CellGrid {
         radius: Real,
         mut f: impl FnMut(std::ops::Range<usize>),
     ) {
-        let x0 = self.coord(x.x - radius, 0);
-        let x1 = self.coord(x.x + radius, 0);
-        let y0 = self.coord(x.y - radius, 1);
-        let y1 = self.coord(x.y + radius, 1);
-        let z0 = self.coord(x.z - radius, 2);
-        let z1 = self.coord(x.z + radius, 2);
-        let [nx, ny, _] = self.dims;
+        // one loop and one call of `f` for both layouts: with two, the caller's closure was no
+        // longer inlined and the solver's neighbour loops ran 10 % more instructions
+        let x0 = self.wcoord(x.x - radius, 0);
+        let x1 = self.wcoord(x.x + radius, 0);
+        let y0 = self.wcoord(x.y - radius, 1);
+        let y1 = self.wcoord(x.y + radius, 1);
+        let z0 = self.wcoord(x.z - radius, 2);
+        let z1 = self.wcoord(x.z + radius, 2);
+        let [nx, ny, _] = self.win_dims;
+        // sparse: the rows come in ascending lattice order, so each search starts where the
+        // last one ended
+        let mut from = 0;
         for iz in z0..=z1 {
             for iy in y0..=y1 {
                 let row = nx * (iy + ny * iz);
-                let a = self.cell_start[row + x0] as usize;
-                let b = self.cell_start[row + x1 + 1] as usize;
+                let (a, b) = if self.sparse {
+                    self.sparse_row((row + x0) as u64, (row + x1) as u64, &mut from)
+                } else {
+                    (
+                        self.cell_start[row + x0] as usize,
+                        self.cell_start[row + x1 + 1] as usize,
+                    )
+                };
                 if a < b {
                     f(a..b);
                 }
             }
         }
+    }
+
+    /// The particles of the occupied cells with lattice index in `[c0, c1]`, by two binary
+    /// searches from `*from` on.
+    #[inline]
+    fn sparse_row(&self, c0: u64, c1: u64, from: &mut usize) -> (usize, usize) {
+        let occ = &self.occupied[..];
+        let ka = occ[*from..].partition_point(|&c| c < c0) + *from;
+        let kb = occ[ka..].partition_point(|&c| c <= c1) + ka;
+        *from = kb;
+        (self.occ_start[ka] as usize, self.occ_start[kb] as usize)
     }
 
     /// Calls `f(j, x − x_j, |x − x_j|²)` for every sorted particle `j` with `|x − x_j| < radius`.
@@ -169,7 +344,9 @@ impl CellGrid {
 
     /// Memory held by the grid [bytes].
     pub fn memory_bytes(&self) -> usize {
-        (self.cell_start.capacity() + self.cell_of.capacity()) * 4
+        (self.cell_start.capacity() + self.cell_of.capacity() + self.occ_start.capacity()) * 4
+            + self.occupied.capacity() * 8
+            + self.keyed.capacity() * std::mem::size_of::<(u64, u32)>()
     }
 }
 
@@ -183,6 +360,26 @@ pub fn bounding_box(positions: &[Vec3]) -> (Vec3, Vec3) {
     for p in positions {
         lo = lo.inf(p);
         hi = hi.sup(p);
+    }
+    (lo, hi)
+}
+
+/// Bounding box of the non-NaN coordinates (a NaN coordinate is filed in the lattice's first
+/// cell by [`CellGrid::sort`], which the window then includes).
+fn finite_bounding_box(positions: &[Vec3]) -> (Vec3, Vec3) {
+    let mut lo = Vec3::repeat(Real::INFINITY);
+    let mut hi = Vec3::repeat(Real::NEG_INFINITY);
+    for p in positions {
+        for a in 0..3 {
+            // `min`/`max` skip NaN; a NaN coordinate counts as −∞ (the cell it is filed in)
+            let v = if p[a].is_nan() {
+                Real::NEG_INFINITY
+            } else {
+                p[a]
+            };
+            lo[a] = lo[a].min(v);
+            hi[a] = hi[a].max(v);
+        }
     }
     (lo, hi)
 }

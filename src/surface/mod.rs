@@ -10,12 +10,16 @@
 //!      mean smooths the centre (λ, plus our Taubin inflation step μ against shrinkage), the
 //!      weighted covariance's eigen-decomposition ([`eigen3`]) stretches the kernel along the
 //!      surface and flattens it across (`kr`, `ks`, `kn`, `neps`) — see
-//!      [`anisotropic_yu_turk2010`].
+//!      [`anisotropic_yu_turk2010`]. The cell grid stores cells only where the particles are (a
+//!      sparse cell table when they are spread thinly), so two particles 1 km apart cost two
+//!      cells, not a dense grid over the box between them (once 62 TB).
 //! 2. **Colour field** `c(r) = Σ_j (m_j/ρ_j) W_j(r − r̄_j)` ([`colour_field`]), evaluated on the
 //!    vertices of a sparse grid of 16³-cell blocks kept in a hash map ([`sparse_grid`]); each
 //!    kernel touches only the vertices inside its ellipsoid (row chords of its tight AABB). The
 //!    blocks are processed independently and dropped once meshed, so the grid never exists
-//!    whole: memory is the particles, the kernels, the block lists and the mesh.
+//!    whole: memory is the particles, the kernels, the block lists and the mesh. The only
+//!    size limit is the `i32` vertex index: a span of more than 2³⁰ cells is refused
+//!    ([`SurfaceError::TooLarge`]).
 //! 3. **Marching cubes** per block ([`marching_cubes`]) with a 256-case table generated from the
 //!    cube's face topology ([`marching_cubes::tables`]): one vertex per crossed grid edge,
 //!    shared across cells and blocks (no duplicates, no cracks), triangles counter-clockwise
