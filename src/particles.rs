@@ -1,7 +1,8 @@
 //! The particle state, one array per attribute (struct of arrays), and lattice seeding.
 
-/// The most particles a case may hold (seeded or read back at a restart): 50 M particles
-/// take about 25 GB of solver state at ~500 bytes each, beyond a workstation.
+/// The most particles a case may hold, seeded (`case::geometry::MAX_SEED_PARTICLES`) or read
+/// back at a restart: 50 M particles take some 25–50 GB of solver state, beyond any machine
+/// this runs on.
 pub const MAX_PARTICLES: usize = 50_000_000;
 
 use crate::math::{Real, Vec3};

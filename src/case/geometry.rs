@@ -102,7 +102,7 @@ impl Shape {
 /// (measured `bytes_per_particle` of the shipped cases) and the seeding lattice about as much
 /// again while it is built, so 5·10⁷ particles need some 25–50 GB: beyond any machine this is
 /// run on, and far beyond the shipped cases (≤ 3·10⁴).
-pub const MAX_SEED_PARTICLES: f64 = 5.0e7;
+pub const MAX_SEED_PARTICLES: f64 = crate::particles::MAX_PARTICLES as f64;
 
 /// The most lattice points a boundary-particle sampling may classify (2 bytes each, ≈ 4 GB):
 /// the shipped cases need ≤ 2.3·10⁶ (damBreak at its benchmark spacing 2.8 mm).
