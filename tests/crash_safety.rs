@@ -34,6 +34,28 @@ fn run(dir: &Path, kill_after: Option<u64>) -> Output {
     c.output().expect("run sph-solve")
 }
 
+/// Starts `sph-solve` on `dir` (log and errors captured) and returns once time folder `time`
+/// is complete.
+fn spawn_until(dir: &Path, time: &str) -> std::process::Child {
+    let child = Command::new(bin("sph-solve"))
+        .arg(dir)
+        .arg("--threads")
+        .arg("1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !dir.join(time).join("uniform/time").is_file() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "the run never reached {time}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child
+}
+
 /// Every file under the case's time folders and VTK/, by relative path (postProcessing and
 /// the mesh are left out: probes restart in a folder of their own).
 fn outputs(dir: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -243,22 +265,7 @@ fn sigterm_writes_a_last_folder_and_the_restart_matches_an_uninterrupted_run() {
 
     let (_t1, dir) = tiny_case();
     longer(&dir);
-    let child = Command::new(bin("sph-solve"))
-        .arg("-q")
-        .arg(&dir)
-        .arg("--threads")
-        .arg("1")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = std::time::Instant::now();
-    while !dir.join("0.05/uniform/time").is_file() {
-        assert!(
-            started.elapsed().as_secs() < 120,
-            "the run never reached 0.05"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let child = spawn_until(&dir, "0.05");
     let kill = Command::new("kill")
         .arg("-TERM")
         .arg(child.id().to_string())
@@ -336,21 +343,7 @@ fn a_changed_end_time_applies_to_the_running_case() {
     let cd = dir.join("system/controlDict");
     set_entry(&cd, "endTime", "100");
     set_entry(&cd, "writeInterval", "0.01");
-    let child = Command::new(bin("sph-solve"))
-        .arg(&dir)
-        .arg("--threads")
-        .arg("1")
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = std::time::Instant::now();
-    while !dir.join("0.02/uniform/time").is_file() {
-        assert!(
-            started.elapsed().as_secs() < 120,
-            "the run never reached 0.02"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let child = spawn_until(&dir, "0.02");
     // a new modification time even on coarse-grained file systems
     std::thread::sleep(std::time::Duration::from_millis(20));
     set_entry(&cd, "endTime", "0.1");
