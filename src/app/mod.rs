@@ -7,6 +7,47 @@ pub mod surface;
 pub use solve::{run_solve, SolveOptions, SolveSummary};
 pub use surface::{run_surface, SurfaceOptions, SurfaceSummary, TimeSelect};
 
+/// OpenFOAM's utilities spell their long options with one dash (`-case`, `-latestTime`):
+/// each argument that is one dash and one of `long` names becomes its two-dash form, so both
+/// spellings reach the argument parser alike. Short flags (`-q`) and values pass unchanged.
+pub fn openfoam_args(
+    args: impl IntoIterator<Item = std::ffi::OsString>,
+    long: &[&str],
+) -> Vec<std::ffi::OsString> {
+    args.into_iter()
+        .map(|a| match a.to_str().and_then(|s| s.strip_prefix('-')) {
+            Some(name) if !name.starts_with('-') && long.contains(&name) => {
+                format!("--{name}").into()
+            }
+            _ => a,
+        })
+        .collect()
+}
+
+/// The case folder from the positional argument or `-case` (OpenFOAM), `.` when neither.
+pub fn case_dir(
+    positional: Option<std::path::PathBuf>,
+    option: Option<std::path::PathBuf>,
+) -> crate::error::Result<std::path::PathBuf> {
+    match (positional, option) {
+        (Some(a), Some(b)) if a != b => Err(crate::error::Error::Usage(format!(
+            "two case folders given: {} and -case {}",
+            a.display(),
+            b.display()
+        ))),
+        (Some(a), _) | (None, Some(a)) => Ok(a),
+        (None, None) => Ok(".".into()),
+    }
+}
+
+/// The complete time folders of the case in `dir`, one name per line, as `foamListTimes`
+/// prints them.
+pub fn list_times(dir: &std::path::Path) -> crate::error::Result<String> {
+    let case = crate::case::Case::open(dir)?;
+    let folders = solve::time_folders(dir, &case.sph.cloud)?;
+    Ok(folders.iter().map(|(_, n)| format!("{n}\n")).collect())
+}
+
 /// Runs `f` on a rayon pool of `threads` threads (all cores when `None`). Serial and parallel
 /// runs share one code path; only the pool size differs.
 pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> T {

@@ -30,6 +30,8 @@ pub struct SolveOptions {
     /// Set to a signal number (SIGINT, SIGTERM) to stop: the run finishes its step, writes a
     /// time folder and returns [`Error::Interrupted`].
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
+    /// Run without the controlDict's function objects (OpenFOAM's `-noFunctionObjects`).
+    pub no_function_objects: bool,
 }
 
 /// What a run did, for the log and the benchmark.
@@ -100,7 +102,12 @@ impl std::fmt::Display for SolveSummary {
 
 /// Runs the case in `dir` to `endTime`.
 pub fn run_solve(dir: &Path, opts: &SolveOptions) -> Result<SolveSummary> {
-    let case = Case::open(dir)?;
+    let mut case = Case::open(dir)?;
+    if opts.no_function_objects {
+        case.control.probes.clear();
+        case.control.forces.clear();
+        case.control.heights.clear();
+    }
     super::with_threads(opts.threads, || solve_case(&case, opts))
 }
 

@@ -8,13 +8,24 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::sync::Arc;
 
-/// Simulate water with SPH in an OpenFOAM-style case directory.
+/// Run an SPH case: seed the particles of system/geometryDict (or resume from a time folder),
+/// integrate to endTime and write time folders and the VTK/particles series.
+///
+/// OpenFOAM spellings work too: -case DIR, -listTimes, -noFunctionObjects, -help.
 #[derive(Parser, Debug)]
-#[command(name = "sph-solve", version, about, long_about = None)]
+#[command(name = "sph-solve", version)]
 struct Args {
-    /// Case directory (holds system/ and constant/)
-    #[arg(default_value = ".")]
-    case: PathBuf,
+    /// Case directory (holds system/ and constant/; default: the current folder)
+    case: Option<PathBuf>,
+    /// Case directory, as OpenFOAM's -case
+    #[arg(long = "case", value_name = "DIR")]
+    case_option: Option<PathBuf>,
+    /// Print the complete time folders of the case and exit
+    #[arg(long = "listTimes")]
+    list_times: bool,
+    /// Run without the function objects of controlDict (probes, forces, interface heights)
+    #[arg(long = "noFunctionObjects")]
+    no_function_objects: bool,
     /// Worker threads (default: all cores)
     #[arg(long)]
     threads: Option<usize>,
@@ -27,7 +38,11 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
+    let argv = sphwater::app::openfoam_args(
+        std::env::args_os(),
+        &["case", "help", "listTimes", "noFunctionObjects"],
+    );
+    let args = Args::parse_from(argv);
     if args.list_methods {
         println!("## system/sphDict");
         print!(
@@ -40,6 +55,25 @@ fn main() -> ExitCode {
             sphwater::registry::markdown(sphwater::registry::SURFACE_FAMILIES)
         );
         return ExitCode::SUCCESS;
+    }
+    let case = match sphwater::app::case_dir(args.case, args.case_option) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("sph-solve: error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    if args.list_times {
+        return match sphwater::app::list_times(&case) {
+            Ok(t) => {
+                print!("{t}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("sph-solve: error: {e}");
+                ExitCode::from(1)
+            }
+        };
     }
     // SIGINT/SIGTERM: the first one asks the run to finish its step and write a time folder;
     // a second one ends the process at once (status 1), as users expect of Ctrl-C twice
@@ -57,8 +91,9 @@ fn main() -> ExitCode {
         threads: args.threads,
         quiet: args.quiet,
         stop: Some(stop),
+        no_function_objects: args.no_function_objects,
     };
-    match sphwater::app::run_solve(&args.case, &opts) {
+    match sphwater::app::run_solve(&case, &opts) {
         Ok(summary) => {
             if !args.quiet {
                 println!("{summary}");

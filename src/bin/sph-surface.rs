@@ -6,14 +6,23 @@ use sphwater::app::{SurfaceOptions, TimeSelect};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Reconstruct the free surface of SPH particles (isotropic or Yu & Turk anisotropic kernels,
-/// marching cubes) as a VTP series and PLY meshes.
+/// Reconstruct the free surface of a case's time folders (or of other tools' particle files):
+/// SPH colour field with isotropic or Yu & Turk anisotropic kernels, marching cubes, written
+/// as the VTK/surface series (.vtp) and PLY meshes.
+///
+/// OpenFOAM spellings work too: -case DIR, -time TIMES, -latestTime, -listTimes, -help.
 #[derive(Parser, Debug)]
-#[command(name = "sph-surface", version, about, long_about = None)]
+#[command(name = "sph-surface", version)]
 struct Args {
-    /// Case directory (or, with --particles, where system/surfaceDict is looked for)
-    #[arg(default_value = ".")]
-    case: PathBuf,
+    /// Case directory (or, with --particles, where system/surfaceDict is looked for; default:
+    /// the current folder)
+    case: Option<PathBuf>,
+    /// Case directory, as OpenFOAM's -case
+    #[arg(long = "case", value_name = "DIR")]
+    case_option: Option<PathBuf>,
+    /// Print the complete time folders of the case and exit
+    #[arg(long = "listTimes")]
+    list_times: bool,
     /// Time folders: a name, a list or a range (`0.1`, `0.1,0.3`, `0.2:0.5`, `:0.1`)
     #[arg(long = "time", value_name = "TIMES")]
     time: Option<String>,
@@ -53,13 +62,30 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    // OpenFOAM utilities take `-time` and `-latestTime`: accept the single-dash spelling
-    let argv = std::env::args().map(|a| match a.as_str() {
-        "-time" => "--time".to_string(),
-        "-latestTime" => "--latestTime".to_string(),
-        _ => a,
-    });
+    let argv = sphwater::app::openfoam_args(
+        std::env::args_os(),
+        &["case", "help", "listTimes", "time", "latestTime"],
+    );
     let args = Args::parse_from(argv);
+    let case = match sphwater::app::case_dir(args.case, args.case_option) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("sph-surface: error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    if args.list_times {
+        return match sphwater::app::list_times(&case) {
+            Ok(t) => {
+                print!("{t}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("sph-surface: error: {e}");
+                ExitCode::from(1)
+            }
+        };
+    }
     let times = match (&args.time, args.latest_time) {
         (Some(t), _) => TimeSelect::Spec(t.clone()),
         (None, true) => TimeSelect::Latest,
@@ -78,7 +104,7 @@ fn main() -> ExitCode {
         rho0: args.rho0,
         output: args.output,
     };
-    match sphwater::app::run_surface(&args.case, &opts) {
+    match sphwater::app::run_surface(&case, &opts) {
         Ok(summary) => {
             if !args.quiet {
                 println!("{summary}");
