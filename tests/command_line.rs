@@ -90,3 +90,43 @@ fn each_binary_says_what_it_does() {
     );
     assert_ne!(solve.lines().next(), surface.lines().next());
 }
+
+#[test]
+fn dict_reads_another_sph_dict_and_a_missing_one_is_an_error() {
+    let (_t, dir) = copy_case("damBreak");
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "endTime", "0.002");
+    set_entry(&cd, "writeInterval", "0.002");
+    // a coarser sphDict beside the shipped one, as OpenFOAM users keep variants
+    let coarse = dir.join("system/sphDict.coarse");
+    std::fs::copy(dir.join("system/sphDict"), &coarse).unwrap();
+    set_entry(&coarse, "particleSpacing", "0.02");
+    let d = dir.as_os_str();
+    let (code, so, _) = out(
+        "sph-solve",
+        &[d, "-dict".as_ref(), "system/sphDict.coarse".as_ref()],
+    );
+    assert_eq!(code, 0);
+    // the shipped sphDict (6 mm) seeds ~28 k particles; the coarse one 735
+    assert!(so.contains("Seeded 735 particles"), "{so}");
+    let (code, _, se) = out(
+        "sph-solve",
+        &[d, "-dict".as_ref(), "system/nothing".as_ref()],
+    );
+    assert_eq!(code, 1);
+    assert!(se.contains("system/nothing"), "{se}");
+    let (code, _, se) = out(
+        "sph-surface",
+        &[
+            d,
+            "-q".as_ref(),
+            "-dict".as_ref(),
+            "system/nothing".as_ref(),
+        ],
+    );
+    assert_eq!(code, 1);
+    assert!(
+        se.contains("-dict") && se.contains("system/nothing"),
+        "{se}"
+    );
+}

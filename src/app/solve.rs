@@ -32,6 +32,8 @@ pub struct SolveOptions {
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
     /// Run without the controlDict's function objects (OpenFOAM's `-noFunctionObjects`).
     pub no_function_objects: bool,
+    /// Another sphDict, relative to the case (OpenFOAM's `-dict`).
+    pub dict: Option<std::path::PathBuf>,
 }
 
 /// What a run did, for the log and the benchmark.
@@ -102,7 +104,7 @@ impl std::fmt::Display for SolveSummary {
 
 /// Runs the case in `dir` to `endTime`.
 pub fn run_solve(dir: &Path, opts: &SolveOptions) -> Result<SolveSummary> {
-    let mut case = Case::open(dir)?;
+    let mut case = Case::open_with(dir, opts.dict.as_deref())?;
     if opts.no_function_objects {
         case.control.probes.clear();
         case.control.forces.clear();

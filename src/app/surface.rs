@@ -53,6 +53,8 @@ pub struct SurfaceOptions {
     pub rho0: Option<f64>,
     /// Output folder for foreign files (default: beside the first file).
     pub output: Option<PathBuf>,
+    /// Another surfaceDict, relative to the case (OpenFOAM's `-dict`).
+    pub dict: Option<PathBuf>,
 }
 
 /// What a run did.
@@ -148,6 +150,25 @@ pub fn run_surface(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> 
     super::with_threads(opts.threads, || surface_impl(dir, opts))
 }
 
+/// `system/surfaceDict` (optional), or the `-dict` file given instead (required then).
+fn surface_dict(dir: &Path, opts: &SurfaceOptions) -> Result<Option<foam::Dict>> {
+    let path = dir.join(
+        opts.dict
+            .as_deref()
+            .unwrap_or(Path::new("system/surfaceDict")),
+    );
+    if path.is_file() {
+        Ok(Some(foam::read_file(&path)?))
+    } else if opts.dict.is_some() {
+        Err(Error::Usage(format!(
+            "-dict: {} is not a file (the path is relative to the case)",
+            path.display()
+        )))
+    } else {
+        Ok(None)
+    }
+}
+
 /// The command-line numbers, checked before anything is read or written.
 fn check_options(opts: &SurfaceOptions) -> Result<()> {
     let rho = crate::case::physical::PARAMS[0].range;
@@ -221,12 +242,7 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
             .enumerate()
             .map(|(k, (idx, p))| (k, idx as f64, p))
             .collect();
-        let d = dir.join("system/surfaceDict");
-        let dict = if d.is_file() {
-            Some(foam::read_file(&d)?)
-        } else {
-            None
-        };
+        let dict = surface_dict(dir, opts)?;
         (meta, spacing, opts.rho0.unwrap_or(1000.0), out, dict)
     } else {
         let case = Case::open(dir)?;
@@ -306,12 +322,7 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
                     .join(" ")
             )));
         }
-        let d = dir.join("system/surfaceDict");
-        let dict = if d.is_file() {
-            Some(foam::read_file(&d)?)
-        } else {
-            None
-        };
+        let dict = surface_dict(dir, opts)?;
         (
             selected,
             case.sph.spacing,

@@ -11,7 +11,7 @@ use std::sync::Arc;
 /// Run an SPH case: seed the particles of system/geometryDict (or resume from a time folder),
 /// integrate to endTime and write time folders and the VTK/particles series.
 ///
-/// OpenFOAM spellings work too: -case DIR, -listTimes, -noFunctionObjects, -help.
+/// OpenFOAM spellings work too: -case DIR, -dict FILE, -listTimes, -noFunctionObjects, -help.
 #[derive(Parser, Debug)]
 #[command(name = "sph-solve", version)]
 struct Args {
@@ -20,6 +20,9 @@ struct Args {
     /// Case directory, as OpenFOAM's -case
     #[arg(long = "case", value_name = "DIR")]
     case_option: Option<PathBuf>,
+    /// Another sphDict in place of system/sphDict (relative to the case)
+    #[arg(long = "dict", value_name = "FILE")]
+    dict: Option<PathBuf>,
     /// Print the complete time folders of the case and exit
     #[arg(long = "listTimes")]
     list_times: bool,
@@ -40,7 +43,7 @@ struct Args {
 fn main() -> ExitCode {
     let argv = sphwater::app::openfoam_args(
         std::env::args_os(),
-        &["case", "help", "listTimes", "noFunctionObjects"],
+        &["case", "help", "listTimes", "noFunctionObjects", "dict"],
     );
     let args = Args::parse_from(argv);
     if args.list_methods {
@@ -92,6 +95,7 @@ fn main() -> ExitCode {
         quiet: args.quiet,
         stop: Some(stop),
         no_function_objects: args.no_function_objects,
+        dict: args.dict,
     };
     match sphwater::app::run_solve(&case, &opts) {
         Ok(summary) => {

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 /// SPH colour field with isotropic or Yu & Turk anisotropic kernels, marching cubes, written
 /// as the VTK/surface series (.vtp) and PLY meshes.
 ///
-/// OpenFOAM spellings work too: -case DIR, -time TIMES, -latestTime, -listTimes, -help.
+/// OpenFOAM spellings work too: -case DIR, -dict FILE, -time TIMES, -latestTime, -listTimes, -help.
 #[derive(Parser, Debug)]
 #[command(name = "sph-surface", version)]
 struct Args {
@@ -20,6 +20,9 @@ struct Args {
     /// Case directory, as OpenFOAM's -case
     #[arg(long = "case", value_name = "DIR")]
     case_option: Option<PathBuf>,
+    /// Another surfaceDict in place of system/surfaceDict (relative to the case)
+    #[arg(long = "dict", value_name = "FILE")]
+    dict: Option<PathBuf>,
     /// Print the complete time folders of the case and exit
     #[arg(long = "listTimes")]
     list_times: bool,
@@ -64,7 +67,7 @@ struct Args {
 fn main() -> ExitCode {
     let argv = sphwater::app::openfoam_args(
         std::env::args_os(),
-        &["case", "help", "listTimes", "time", "latestTime"],
+        &["case", "help", "listTimes", "time", "latestTime", "dict"],
     );
     let args = Args::parse_from(argv);
     let case = match sphwater::app::case_dir(args.case, args.case_option) {
@@ -103,6 +106,7 @@ fn main() -> ExitCode {
         spacing: args.spacing,
         rho0: args.rho0,
         output: args.output,
+        dict: args.dict,
     };
     match sphwater::app::run_surface(&case, &opts) {
         Ok(summary) => {

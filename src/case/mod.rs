@@ -122,9 +122,21 @@ impl Case {
 
     /// Reads every dictionary of the case in `dir`.
     pub fn open(dir: &Path) -> Result<Self, CaseError> {
+        Self::open_with(dir, None)
+    }
+
+    /// Reads the case, with `sph_dict` (relative to the case, as OpenFOAM's `-dict`) in place
+    /// of `system/sphDict` when given.
+    pub fn open_with(dir: &Path, sph_dict: Option<&Path>) -> Result<Self, CaseError> {
+        let sph_path = sph_dict.map_or_else(|| dir.join("system/sphDict"), |p| dir.join(p));
+        if !sph_path.is_file() {
+            return Err(CaseError::NotACase {
+                dir: dir.to_path_buf(),
+                missing: sph_path.display().to_string(),
+            });
+        }
         for f in [
             "system/controlDict",
-            "system/sphDict",
             "system/geometryDict",
             "constant/physicalProperties",
             "constant/g",
@@ -144,7 +156,7 @@ impl Case {
         )?;
         let geometry =
             Geometry::from_dict(&foam::read_file(&dir.join("system/geometryDict"))?, dir)?;
-        let sph_dict = foam::read_file(&dir.join("system/sphDict"))?;
+        let sph_dict = foam::read_file(&sph_path)?;
         let sph = SphSettings::from_dict(&sph_dict, &physical, &geometry)?;
         // the size guard runs here, before any folder is read or written: seeding at a far too
         // fine spacing would otherwise run until memory is exhausted
