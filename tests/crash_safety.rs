@@ -185,11 +185,13 @@ fn a_kill_at_any_rename_leaves_whole_outputs_and_an_exact_restart() {
     );
     assert_eq!(folders, 11);
     // the first write of the loop (t = 0.002): its field files, the folder rename, the frame
-    // and both indices, with the set-up writes before it and the next write's first renames
+    // and both indices, with the set-up writes before it and the next write's first renames;
+    // and the folder rename of t = 0.018, whose exact time (9 × 0.002 = 0.018000000000000002)
+    // differs from its name's: the rebuilt index must hold the exact one
     let points: Vec<u64> = if std::env::var("SPHWATER_KILL_SWEEP").as_deref() == Ok("all") {
         (1..10_000).collect()
     } else {
-        vec![1, 7, 14, 15, 16, 17, 18, 23, 24, 25, 26, 27, 28, 29, 31]
+        vec![1, 7, 14, 15, 16, 17, 18, 23, 24, 25, 26, 27, 28, 29, 31, 106]
     };
     let mut tried = 0;
     for n in points {

@@ -217,7 +217,9 @@ fn rebuild_series(
     for (t, name) in folders {
         if *t <= t_start || same_time(*t, t_start) {
             if !series.frames.iter().any(|f| same_time(f.time, *t)) {
-                all.push((*t, Source::Folder(name.clone())));
+                // the index holds the exact time of uniform/time, not the rounded name
+                let exact = folder_time(&case.dir.join(name)).unwrap_or(*t);
+                all.push((exact, Source::Folder(name.clone())));
             }
         }
     }
