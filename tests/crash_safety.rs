@@ -191,7 +191,9 @@ fn a_kill_at_any_rename_leaves_whole_outputs_and_an_exact_restart() {
     let points: Vec<u64> = if std::env::var("SPHWATER_KILL_SWEEP").as_deref() == Ok("all") {
         (1..10_000).collect()
     } else {
-        vec![1, 7, 14, 15, 16, 17, 18, 23, 24, 25, 26, 27, 28, 29, 31, 106]
+        vec![
+            1, 7, 14, 15, 16, 17, 18, 23, 24, 25, 26, 27, 28, 29, 31, 106,
+        ]
     };
     let mut tried = 0;
     for n in points {

@@ -215,12 +215,11 @@ fn rebuild_series(
         .map(|f| (f.time, Source::Frame(f.file.clone())))
         .collect();
     for (t, name) in folders {
-        if *t <= t_start || same_time(*t, t_start) {
-            if !series.frames.iter().any(|f| same_time(f.time, *t)) {
-                // the index holds the exact time of uniform/time, not the rounded name
-                let exact = folder_time(&case.dir.join(name)).unwrap_or(*t);
-                all.push((exact, Source::Folder(name.clone())));
-            }
+        let up_to_start = *t <= t_start || same_time(*t, t_start);
+        if up_to_start && !series.frames.iter().any(|f| same_time(f.time, *t)) {
+            // the index holds the exact time of uniform/time, not the rounded name
+            let exact = folder_time(&case.dir.join(name)).unwrap_or(*t);
+            all.push((exact, Source::Folder(name.clone())));
         }
     }
     all.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -519,10 +518,18 @@ impl Writer<'_> {
 /// (`force.dat`, `moment.dat`).
 struct ProbeFiles {
     root: std::path::PathBuf,
-    probes: Vec<(Vec<Vec3>, u64, Vec<(String, RecordFile)>)>,
+    probes: Vec<ProbeSet>,
     forces: Vec<ForceFiles>,
     heights: Vec<HeightFile>,
     precision: usize,
+}
+
+/// One `probes` function object: its points, its sampling interval in steps and one file per
+/// field.
+struct ProbeSet {
+    locations: Vec<Vec3>,
+    every: u64,
+    files: Vec<(String, RecordFile)>,
 }
 
 /// One `interfaceHeight` function object: for each location, the fluid fraction is integrated
@@ -652,7 +659,11 @@ impl ProbeFiles {
                 writeln!(w, "\n# {:>14}", "Time").map_err(io)?;
                 files.push((f.clone(), w));
             }
-            probes.push((pr.locations.clone(), pr.every, files));
+            probes.push(ProbeSet {
+                locations: pr.locations.clone(),
+                every: pr.every,
+                files,
+            });
         }
         let mut forces = Vec::new();
         for fo in &case.control.forces {
@@ -750,11 +761,16 @@ impl ProbeFiles {
 
     fn sample(&mut self, stepper: &dyn Stepper, t: f64, step: u64) -> std::io::Result<()> {
         let prec = self.precision;
-        for (locs, every, files) in &mut self.probes {
+        for ProbeSet {
+            locations,
+            every,
+            files,
+        } in &mut self.probes
+        {
             if step % *every != 0 {
                 continue;
             }
-            let vals: Vec<_> = locs
+            let vals: Vec<_> = locations
                 .iter()
                 // a dry point (in air) reads nan, distinct from a wet point at p = 0
                 .map(|x| {
@@ -866,8 +882,8 @@ impl ProbeFiles {
 
     fn each(&mut self, mut f: impl FnMut(&mut RecordFile) -> std::io::Result<()>) -> Result<()> {
         let mut all: Vec<&mut RecordFile> = Vec::new();
-        for (_, _, files) in &mut self.probes {
-            all.extend(files.iter_mut().map(|(_, w)| w));
+        for ps in &mut self.probes {
+            all.extend(ps.files.iter_mut().map(|(_, w)| w));
         }
         for fo in &mut self.forces {
             all.push(&mut fo.force);

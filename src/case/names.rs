@@ -26,6 +26,25 @@ pub fn component_error(name: &str) -> Option<String> {
     }
 }
 
+/// The word `key` of `d` (or `default`), checked to be a single path component; the error
+/// names the file, line and column.
+pub fn name_or(
+    d: &super::foam::Dict,
+    key: &str,
+    default: &str,
+) -> Result<String, super::foam::FoamError> {
+    let name = d.word_or(key, default)?;
+    match component_error(name) {
+        None => Ok(name.to_string()),
+        Some(why) => Err(d.error_at(
+            key,
+            format!(
+                "{key} becomes a file name, so it must be a single name without folders: {why}"
+            ),
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::component_error;
@@ -48,24 +67,5 @@ mod tests {
             println!("{bad:?}: {e:?}");
             assert!(e.is_some(), "{bad:?} must be refused");
         }
-    }
-}
-
-/// The word `key` of `d` (or `default`), checked to be a single path component; the error
-/// names the file, line and column.
-pub fn name_or(
-    d: &super::foam::Dict,
-    key: &str,
-    default: &str,
-) -> Result<String, super::foam::FoamError> {
-    let name = d.word_or(key, default)?;
-    match component_error(name) {
-        None => Ok(name.to_string()),
-        Some(why) => Err(d.error_at(
-            key,
-            format!(
-                "{key} becomes a file name, so it must be a single name without folders: {why}"
-            ),
-        )),
     }
 }
