@@ -404,3 +404,39 @@ fn surface_options_and_time_selections_are_checked() {
         "nothing written"
     );
 }
+
+#[test]
+fn values_no_chosen_method_reads_are_warned_with_their_line() {
+    // the shipped damBreak uses artificial viscosity and cohesion: physical nu and sigma do
+    // not act, so setting them earns a warning naming the line; with muller2003 viscosity nu
+    // acts and its warning goes
+    let (_t, dir) = copy_case("damBreak");
+    let props = dir.join("constant/physicalProperties");
+    set_entry(&props, "nu", "[0 2 -1 0 0 0 0] 1e-6");
+    set_entry(&props, "sigma", "[1 0 -2 0 0 0 0] 0.07");
+    set_entry(&dir.join("system/controlDict"), "endTime", "0");
+    let (code, err) = run("sph-solve", &dir);
+    assert_eq!(code, 0);
+    for key in ["'nu'", "'sigma'"] {
+        assert!(
+            err.contains("warning: ") && err.contains("physicalProperties:") && err.contains(key),
+            "{key}: {err}"
+        );
+    }
+    set_entry(
+        &dir.join("system/sphDict"),
+        "viscosity",
+        "{ type muller2003; }",
+    );
+    let (code, err) = run("sph-solve", &dir);
+    assert_eq!(code, 0);
+    assert!(!err.contains("'nu'") && err.contains("'sigma'"), "{err}");
+    // the shipped cases set nothing that does not act
+    for case in ["damBreak", "damBreakLobovsky", "hydrostaticColumn"] {
+        let (_t, dir) = copy_case(case);
+        set_entry(&dir.join("system/controlDict"), "endTime", "0");
+        let (code, err) = run("sph-solve", &dir);
+        assert_eq!(code, 0);
+        assert!(!err.contains("warning"), "{case}: {err}");
+    }
+}

@@ -977,6 +977,9 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
             "Restored time folder {name} (an earlier run stopped while replacing it)"
         ));
     }
+    for w in &case.warnings {
+        eprintln!("sph-solve: warning: {w}");
+    }
     remove_function_temporaries(case);
     // starting state: a time folder (restart) or a fresh seeding
     let folders = time_folders(&case.dir, &cloud)?;

@@ -57,6 +57,9 @@ pub struct Case {
     pub geometry: Geometry,
     /// `system/sphDict`
     pub sph: SphSettings,
+    /// Values the case sets that the chosen methods do not use (printed as warnings: users
+    /// compare physical numbers and must know which ones act).
+    pub warnings: Vec<String>,
 }
 
 impl Case {
@@ -150,10 +153,8 @@ impl Case {
         }
         let control_dict = foam::read_file(&dir.join("system/controlDict"))?;
         let control = Control::from_dict(&control_dict)?;
-        let physical = Physical::from_dicts(
-            &foam::read_file(&dir.join("constant/physicalProperties"))?,
-            &foam::read_file(&dir.join("constant/g"))?,
-        )?;
+        let props = foam::read_file(&dir.join("constant/physicalProperties"))?;
+        let physical = Physical::from_dicts(&props, &foam::read_file(&dir.join("constant/g"))?)?;
         let geometry =
             Geometry::from_dict(&foam::read_file(&dir.join("system/geometryDict"))?, dir)?;
         let sph_dict = foam::read_file(&sph_path)?;
@@ -212,12 +213,45 @@ impl Case {
                     .into());
             }
         }
+        let warnings = unused_values(&props, &physical, &sph);
         Ok(Self {
             dir: dir.to_path_buf(),
             control,
             physical,
             geometry,
             sph,
+            warnings,
         })
     }
+}
+
+/// The material constants that `constant/physicalProperties` sets but no chosen method reads:
+/// `nu` acts only through `viscosity muller2003` and `wallFriction noSlip` (when they take it
+/// as their default), `sigma` only through `surfaceTension muller2003`.
+fn unused_values(props: &foam::Dict, phys: &Physical, sph: &SphSettings) -> Vec<String> {
+    use crate::solver::boundary::friction::Friction;
+    use crate::solver::surface_tension::SurfaceTension;
+    use crate::solver::viscosity::Viscosity;
+    let m = &sph.methods;
+    let nu_acts = matches!(m.viscosity, Viscosity::Muller2003 { nu } if nu == phys.nu)
+        || matches!(m.friction, Friction::NoSlip { nu } if nu == phys.nu);
+    let sigma_acts = matches!(m.surface_tension, SurfaceTension::Muller2003 { sigma, .. } if sigma == phys.sigma);
+    let mut out = Vec::new();
+    for (key, acts, why) in [
+        (
+            "nu",
+            nu_acts,
+            "no chosen method reads it (viscosity muller2003 and wallFriction noSlip do; the viscosity in use is set in system/sphDict)",
+        ),
+        (
+            "sigma",
+            sigma_acts,
+            "no chosen method reads it (surfaceTension muller2003 does; cohesion becker2007 has its own kappa)",
+        ),
+    ] {
+        if let (false, Some(e)) = (acts, props.get(key)) {
+            out.push(format!("{}: '{key}' is set but {why}", e.pos));
+        }
+    }
+    out
 }
