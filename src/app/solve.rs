@@ -251,12 +251,13 @@ fn rebuild_series(
             let folder = case.dir.join(name);
             let (mut ps, _, _) = read_state(&folder, &case.sph.cloud)?;
             // the pressure is output, not state: read back for the frame as it was written
-            let p = folder.join("lagrangian").join(&case.sph.cloud).join("p");
-            if p.is_file() {
-                let p = ff::read_scalar_field(&p)?;
-                if p.len() == ps.len() {
-                    ps.p = p;
-                }
+            let p = read_optional(
+                &folder.join("lagrangian").join(&case.sph.cloud),
+                "p",
+                ps.len(),
+            )?;
+            if !p.is_empty() {
+                ps.p = p;
             }
             write_particle_frame(&series.frame_path(k), &ps)?;
             rebuilt.push(name.clone());
@@ -278,6 +279,26 @@ fn rebuild_series(
         moved.len()
     ));
     Ok(series)
+}
+
+/// The scalar field `name` of the cloud folder `lag`, empty when the file is absent; one of
+/// another size than the `n` particles is an error.
+fn read_optional(lag: &Path, name: &str, n: usize) -> Result<Vec<Real>> {
+    let f = lag.join(name);
+    if !f.is_file() {
+        return Ok(Vec::new());
+    }
+    let a = ff::read_scalar_field(&f)?;
+    if a.len() != n {
+        return Err(Error::Restart {
+            path: lag.to_path_buf(),
+            msg: format!(
+                "positions has {n} particles, {name} {}: expected equal sizes",
+                a.len()
+            ),
+        });
+    }
+    Ok(a)
 }
 
 /// Reads the particle state and `(time, step index)` of a time folder.
@@ -329,21 +350,10 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
     }
     // the implicit solvers' warm start (absent for WCSPH): without it a restart would not be
     // bit for bit
-    let optional = |name: &str| -> Result<Vec<Real>> {
-        let f = lag.join(name);
-        if !f.is_file() {
-            return Ok(Vec::new());
-        }
-        let a = ff::read_scalar_field(&f)?;
-        if a.len() != n {
-            return Err(restart_err(format!(
-                "positions has {n} particles, {name} {}: expected equal sizes",
-                a.len()
-            )));
-        }
-        Ok(a)
-    };
-    let (kappa, kappa_v) = (optional("kappa")?, optional("kappaV")?);
+    let (kappa, kappa_v) = (
+        read_optional(&lag, "kappa", n)?,
+        read_optional(&lag, "kappaV", n)?,
+    );
     Ok((
         ParticleSet {
             x,
@@ -367,8 +377,6 @@ struct Writer<'a> {
     first_folder: Option<String>,
     /// `timePrecision`, raised (and kept, as OpenFOAM keeps it) when a name would repeat.
     precision: usize,
-    /// The run control in force (controlDict may be re-read during the run).
-    control: Control,
 }
 
 /// The VTU frame of a particle state (the particle series' point data).
@@ -427,16 +435,16 @@ impl Writer<'_> {
 
     /// Writes the time folder (under a temporary name, flushed to the disk, then renamed) and
     /// the VTU frame.
+    /// `ctl` is the run control in force (controlDict may be re-read during the run).
     fn write(
         &mut self,
         stepper: &dyn Stepper,
-        t: f64,
-        step: u64,
-        dt: f64,
+        (t, step, dt): (f64, u64, f64),
+        ctl: &Control,
         progress: &Progress,
     ) -> Result<String> {
         let name = self.name_for(t, progress)?;
-        let fmt = self.control.write_format;
+        let fmt = ctl.write_format;
         let dir = &self.case.dir;
         let cloud = &self.case.sph.cloud;
         let ps = stepper.particles();
@@ -467,19 +475,18 @@ impl Writer<'_> {
             crate::io::sync_dir(&d)?;
         }
         let fin = dir.join(&name);
-        if fin.exists() {
-            // the same time written again (a re-run): the old folder stays whole until the new
-            // one is in place; a kill between the two renames leaves `.name.old`, which the
-            // next start puts back (recover_interrupted_writes)
-            let old = dir.join(format!(".{name}.old"));
-            let _ = fs::remove_dir_all(&old);
-            crate::io::rename(&fin, &old).map_err(|e| IoError::os(&fin, e))?;
-            crate::io::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
-            crate::io::sync_dir(dir)?;
-            let _ = fs::remove_dir_all(&old);
-        } else {
-            crate::io::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
-            crate::io::sync_dir(dir)?;
+        // the same time written again (a re-run): the old folder stays whole until the new
+        // one is in place; a kill between the two renames leaves `.name.old`, which the next
+        // start puts back (recover_interrupted_writes)
+        let old = fin.exists().then(|| dir.join(format!(".{name}.old")));
+        if let Some(old) = &old {
+            let _ = fs::remove_dir_all(old);
+            crate::io::rename(&fin, old).map_err(|e| IoError::os(&fin, e))?;
+        }
+        crate::io::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
+        crate::io::sync_dir(dir)?;
+        if let Some(old) = &old {
+            let _ = fs::remove_dir_all(old);
         }
         // VTU frame and the two series indices; a kill before the index is rewritten leaves
         // a folder without its frame, which the next start rebuilds (rebuild_series)
@@ -487,15 +494,14 @@ impl Writer<'_> {
         let file = self.series.frame_name(index);
         write_particle_frame(&self.series.frame_path(index), ps)?;
         self.series.push(file, t)?;
-        self.purge()?;
+        self.purge(ctl.purge_write)?;
         self.last_name = Some(name.clone());
         self.written.push(name.clone());
         Ok(name)
     }
 
     /// `purgeWrite N`: keep the N newest time folders (never the first one of the case).
-    fn purge(&self) -> Result<()> {
-        let keep = self.control.purge_write;
+    fn purge(&self, keep: usize) -> Result<()> {
         if keep == 0 {
             return Ok(());
         }
@@ -1040,7 +1046,6 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
         written: Vec::new(),
         last_name: None,
         precision: c.time_precision,
-        control: c.clone(),
         first_folder: Some(
             folders
                 .first()
@@ -1087,7 +1092,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     }
     stepper.compute();
     if !restarted {
-        writer.write(stepper.as_ref(), t, step, c.delta_t, &progress)?;
+        writer.write(stepper.as_ref(), (t, step, c.delta_t), c, &progress)?;
     }
     let t_start = t;
     let step_start = step;
@@ -1104,7 +1109,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
     loop {
         let end = ctl.end_time;
         let interval = ctl.write_interval;
-        let eps_t = 1e-9 * interval.min(ctl.delta_t);
+        let eps_t = ctl.time_tolerance();
         if t >= end - eps_t {
             break;
         }
@@ -1140,7 +1145,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
             if now != dict_stamp {
                 dict_stamp = now;
                 match foam::read_file(&dict_path)
-                    .and_then(|d| crate::case::control::Control::from_dict(&d))
+                    .and_then(|d| Control::from_dict(&d))
                 {
                     Ok(new) => {
                         progress.line(&format!(
@@ -1152,7 +1157,6 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
                         ));
                         ctl = new.runtime_update_of(&ctl);
                         setup.limits.max_co = ctl.max_co;
-                        writer.control = ctl.clone();
                     }
                     Err(e) => progress.line(&format!(
                         "Warning: system/controlDict changed but cannot be used ({e}); the run goes on with the settings it had"
@@ -1167,7 +1171,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
             .filter(|&s| s != 0);
         let end = ctl.end_time;
         let interval = ctl.write_interval;
-        let eps_t = 1e-9 * interval.min(ctl.delta_t);
+        let eps_t = ctl.time_tolerance();
         let regular = match ctl.write_control {
             WriteControl::TimeStep => step % (interval as u64) == 0,
             WriteControl::RunTime | WriteControl::AdjustableRunTime => {
@@ -1190,7 +1194,7 @@ fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
                 Some(Stopped::Signal(_)) | Some(Stopped::StopAt(StopAt::WriteNow))
             );
         if due {
-            let name = writer.write(stepper.as_ref(), t, step, dt, &progress)?;
+            let name = writer.write(stepper.as_ref(), (t, step, dt), &ctl, &progress)?;
             probes.flush()?;
             let el = loop_start.elapsed().as_secs_f64();
             let sps = (step - step_start) as f64 / el.max(1e-9);

@@ -171,32 +171,22 @@ fn surface_dict(dir: &Path, opts: &SurfaceOptions) -> Result<Option<foam::Dict>>
 
 /// The command-line numbers, checked before anything is read or written.
 fn check_options(opts: &SurfaceOptions) -> Result<()> {
-    let rho = crate::case::physical::PARAMS[0].range;
-    let checks = [
-        (
-            "--rho0",
-            opts.rho0,
-            rho.check(opts.rho0.unwrap_or(1000.0))
-                .map(|w| format!("{w} kg/m^3")),
-        ),
-        (
-            "--spacing",
-            opts.spacing,
-            crate::registry::Range::Positive
-                .check(opts.spacing.unwrap_or(1.0))
-                .map(|w| format!("{w} m")),
-        ),
+    use crate::registry::Range;
+    let rho = crate::case::physical::declared("rho").range;
+    for (flag, value, range, unit) in [
+        ("--rho0", opts.rho0, rho, " kg/m^3"),
+        ("--spacing", opts.spacing, Range::Positive, " m"),
         (
             "--cell-size",
             opts.cell_size,
-            crate::registry::Range::Positive
-                .check(opts.cell_size.unwrap_or(1.0))
-                .map(|w| format!("{w} (a multiple of the particle spacing)")),
+            Range::Positive,
+            " (a multiple of the particle spacing)",
         ),
-    ];
-    for (flag, v, bad) in checks {
-        if let (Some(v), Some(want)) = (v, bad) {
-            return Err(Error::Usage(format!("{flag} must be {want}, found {v}")));
+    ] {
+        if let Some((v, want)) = value.and_then(|v| range.check(v).map(|w| (v, w))) {
+            return Err(Error::Usage(format!(
+                "{flag} must be {want}{unit}, found {v}"
+            )));
         }
     }
     if let Some(n) = &opts.name {
@@ -261,13 +251,7 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
                 .frames
                 .iter()
                 .find(|f| same_time(f.time, t))
-                .and_then(|f| {
-                    f.file
-                        .strip_prefix("particles_")?
-                        .strip_suffix(".vtu")?
-                        .parse()
-                        .ok()
-                })
+                .and_then(|f| particle_series.frame_index(&f.file))
         };
         // a time folder without a particle frame (a run killed before indexing it, not yet
         // restarted) is numbered after every indexed frame, in time order over all folders,
@@ -275,7 +259,7 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
         let mut next = particle_series
             .frames
             .iter()
-            .filter_map(|f| frame_index(f.time))
+            .filter_map(|f| particle_series.frame_index(&f.file))
             .max()
             .map_or(0, |m| m + 1);
         let indices: Vec<usize> = folders

@@ -45,7 +45,24 @@ fn main() -> ExitCode {
         std::env::args_os(),
         &["case", "help", "listTimes", "noFunctionObjects", "dict"],
     );
-    let args = Args::parse_from(argv);
+    match run(Args::parse_from(argv)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => match *e {
+            sphwater::Error::Interrupted { signal, .. } => {
+                eprintln!("sph-solve: {e}");
+                // the shell's convention for a process ended by a signal
+                ExitCode::from((128 + signal.clamp(0, 127)) as u8)
+            }
+            _ => {
+                eprintln!("sph-solve: error: {e}");
+                ExitCode::from(1)
+            }
+        },
+    }
+}
+
+/// The work of `main`; the error is boxed, as it passes through here once.
+fn run(args: Args) -> Result<(), Box<sphwater::Error>> {
     if args.list_methods {
         println!("## system/sphDict");
         print!(
@@ -57,26 +74,12 @@ fn main() -> ExitCode {
             "{}",
             sphwater::registry::markdown(sphwater::registry::SURFACE_FAMILIES)
         );
-        return ExitCode::SUCCESS;
+        return Ok(());
     }
-    let case = match sphwater::app::case_dir(args.case, args.case_option) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("sph-solve: error: {e}");
-            return ExitCode::from(1);
-        }
-    };
+    let case = sphwater::app::case_dir(args.case, args.case_option)?;
     if args.list_times {
-        return match sphwater::app::list_times(&case) {
-            Ok(t) => {
-                print!("{t}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("sph-solve: error: {e}");
-                ExitCode::from(1)
-            }
-        };
+        print!("{}", sphwater::app::list_times(&case)?);
+        return Ok(());
     }
     // SIGINT/SIGTERM: the first one asks the run to finish its step and write a time folder;
     // a second one ends the process at once (status 1), as users expect of Ctrl-C twice
@@ -97,21 +100,9 @@ fn main() -> ExitCode {
         no_function_objects: args.no_function_objects,
         dict: args.dict,
     };
-    match sphwater::app::run_solve(&case, &opts) {
-        Ok(summary) => {
-            if !args.quiet {
-                println!("{summary}");
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e @ sphwater::Error::Interrupted { signal, .. }) => {
-            eprintln!("sph-solve: {e}");
-            // the shell's convention for a process ended by a signal
-            ExitCode::from((128 + signal.clamp(0, 127)) as u8)
-        }
-        Err(e) => {
-            eprintln!("sph-solve: error: {e}");
-            ExitCode::from(1)
-        }
+    let summary = sphwater::app::run_solve(&case, &opts)?;
+    if !args.quiet {
+        println!("{summary}");
     }
+    Ok(())
 }

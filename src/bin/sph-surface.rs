@@ -69,25 +69,21 @@ fn main() -> ExitCode {
         std::env::args_os(),
         &["case", "help", "listTimes", "time", "latestTime", "dict"],
     );
-    let args = Args::parse_from(argv);
-    let case = match sphwater::app::case_dir(args.case, args.case_option) {
-        Ok(c) => c,
+    match run(Args::parse_from(argv)) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("sph-surface: error: {e}");
-            return ExitCode::from(1);
+            ExitCode::from(1)
         }
-    };
+    }
+}
+
+/// The work of `main`; the error is boxed, as it passes through here once.
+fn run(args: Args) -> Result<(), Box<sphwater::Error>> {
+    let case = sphwater::app::case_dir(args.case, args.case_option)?;
     if args.list_times {
-        return match sphwater::app::list_times(&case) {
-            Ok(t) => {
-                print!("{t}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("sph-surface: error: {e}");
-                ExitCode::from(1)
-            }
-        };
+        print!("{}", sphwater::app::list_times(&case)?);
+        return Ok(());
     }
     let times = match (&args.time, args.latest_time) {
         (Some(t), _) => TimeSelect::Spec(t.clone()),
@@ -108,16 +104,9 @@ fn main() -> ExitCode {
         output: args.output,
         dict: args.dict,
     };
-    match sphwater::app::run_surface(&case, &opts) {
-        Ok(summary) => {
-            if !args.quiet {
-                println!("{summary}");
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("sph-surface: error: {e}");
-            ExitCode::from(1)
-        }
+    let summary = sphwater::app::run_surface(&case, &opts)?;
+    if !args.quiet {
+        println!("{summary}");
     }
+    Ok(())
 }

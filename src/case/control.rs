@@ -206,6 +206,12 @@ impl Control {
         }
     }
 
+    /// Times closer than this are one time: far below a step and a write interval, far above
+    /// the rounding of a sum of steps.
+    pub fn time_tolerance(&self) -> f64 {
+        1e-9 * self.write_interval.min(self.delta_t)
+    }
+
     /// Reads and validates a parsed controlDict.
     pub fn from_dict(d: &Dict) -> Result<Self, FoamError> {
         d.check_keys(KEYS)?;

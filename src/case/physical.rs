@@ -49,8 +49,16 @@ pub const PARAMS: &[Param] = &[
     ),
 ];
 
+/// The declaration of `key` in [`PARAMS`] (one of rho, nu, sigma, g).
+pub fn declared(key: &str) -> &'static Param {
+    PARAMS
+        .iter()
+        .find(|p| p.name == key)
+        .unwrap_or_else(|| unreachable!("'{key}' is not a physical parameter"))
+}
+
 fn checked(d: &Dict, key: &str, v: f64) -> Result<f64, FoamError> {
-    let p = PARAMS.iter().find(|p| p.name == key).expect("declared");
+    let p = declared(key);
     match p.range.check(v) {
         None => Ok(v),
         Some(want) => Err(d.error_at(
@@ -110,7 +118,7 @@ impl Physical {
         }
         let gv = g.vector("value")?;
         for c in gv {
-            if PARAMS[3].range.check(c).is_some() {
+            if declared("g").range.check(c).is_some() {
                 return Err(g.error_at(
                     "value",
                     format!(

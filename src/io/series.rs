@@ -74,6 +74,16 @@ impl Series {
         format!("{}_{:04}.{}", self.stem, index, self.ext)
     }
 
+    /// The index of a frame file name of this series (the inverse of [`Self::frame_name`]).
+    pub fn frame_index(&self, file: &str) -> Option<usize> {
+        file.strip_prefix(self.stem.as_str())?
+            .strip_prefix('_')?
+            .strip_suffix(self.ext.as_str())?
+            .strip_suffix('.')?
+            .parse()
+            .ok()
+    }
+
     /// Path of the frame file `index`.
     pub fn frame_path(&self, index: usize) -> PathBuf {
         self.dir.join(self.frame_name(index))

@@ -35,8 +35,7 @@ import subprocess
 import sys
 import tempfile
 
-DOMAIN = (0.584, 0.584, 0.146)
-COLUMN = (0.1461, 0.292, 0.146)
+from splash_scene import column, wall_box
 SPACING = 0.006
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
@@ -101,29 +100,11 @@ def scene(box_obj, end):
             "enableStateExport": False,
         },
         "Materials": [{"id": "Fluid", "density0": 1000}],
-        "RigidBodies": [{
-            "geometryFile": box_obj,
-            "translation": [DOMAIN[0] / 2, DOMAIN[1] / 2, DOMAIN[2] / 2],
-            "rotationAxis": [1, 0, 0],
-            "rotationAngle": 0,
-            "scale": list(DOMAIN),
-            "isDynamic": False,
-            "isWall": True,
-            "mapInvert": True,
-            "mapThickness": 0.0,
-            "mapResolution": [40, 40, 10],
-        }],
-        "FluidBlocks": [{
-            "denseMode": 0,
-            # one spacing off the walls, as the reference run (22 748 particles, mean
-            # step 0.52 ms): a block from the corner itself overlaps the wall's volume map and
-            # starts violently (measured: 24 863 particles from r, mean step 0.16 ms, 3x the
-            # steps)
-            "start": [SPACING, SPACING, SPACING],
-            "end": list(COLUMN),
-            "translation": [0, 0, 0],
-            "scale": [1, 1, 1],
-        }],
+        "RigidBodies": [wall_box(box_obj)],
+        # one spacing off the walls, as the reference run (22 748 particles, mean step
+        # 0.52 ms): a block from the corner itself overlaps the wall's volume map and starts
+        # violently (measured: 24 863 particles from r, mean step 0.16 ms, 3x the steps)
+        "FluidBlocks": [column([SPACING, SPACING, SPACING])],
     }
 
 

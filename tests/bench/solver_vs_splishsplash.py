@@ -30,9 +30,9 @@ import sys
 import tempfile
 import textwrap
 
+from splash_scene import column, wall_box
+
 # The damBreak set-up (cases/damBreak), in metres.
-DOMAIN = (0.584, 0.584, 0.146)
-COLUMN = (0.1461, 0.292, 0.146)
 SPACING = 0.006
 DT = 1e-4
 
@@ -78,29 +78,8 @@ def scene_json(box_obj):
                 "surfaceTensionMethod": 0,  # none
             }
         ],
-        "RigidBodies": [
-            {
-                "geometryFile": box_obj,
-                "translation": [DOMAIN[0] / 2, DOMAIN[1] / 2, DOMAIN[2] / 2],
-                "rotationAxis": [1, 0, 0],
-                "rotationAngle": 0,
-                "scale": list(DOMAIN),
-                "isDynamic": False,
-                "isWall": True,
-                "mapInvert": True,
-                "mapThickness": 0.0,
-                "mapResolution": [40, 40, 10],
-            }
-        ],
-        "FluidBlocks": [
-            {
-                "denseMode": 0,
-                "start": [0.0, 0.0, 0.0],
-                "end": list(COLUMN),
-                "translation": [0, 0, 0],
-                "scale": [1, 1, 1],
-            }
-        ],
+        "RigidBodies": [wall_box(box_obj)],
+        "FluidBlocks": [column([0.0, 0.0, 0.0])],
     }
 
 
