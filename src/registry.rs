@@ -198,6 +198,8 @@ pub static SOLVER_FAMILIES: &[&dyn FamilyInfo] = &[
 /// The surface reconstruction's method families (`system/surfaceDict`).
 pub static SURFACE_FAMILIES: &[&dyn FamilyInfo] = &[
     &crate::surface::FAMILY,
+    &crate::surface::spray::FAMILY,
+    &crate::surface::postprocess::DECIMATION,
     &crate::surface::postprocess::FAMILY,
 ];
 

@@ -192,6 +192,18 @@ fn surface_without_time_folders_is_a_clear_error() {
             "normalSmoothing 2.5;",
             &["surfaceDict:2", "normalSmoothing", "whole number"][..],
         ),
+        (
+            "spray { type foam; }",
+            &["surfaceDict:2", "foam", "drop", "spheres"][..],
+        ),
+        (
+            "spray { type spheres; subdivisions 1.5; }",
+            &["surfaceDict:2", "subdivisions", "whole number"][..],
+        ),
+        (
+            "decimation { type edgeCollapse; minEdgeLength 0.9; }",
+            &["surfaceDict:2", "minEdgeLength", "[0, 0.5]"][..],
+        ),
     ] {
         std::fs::write(
             dir.join("system/surfaceDict"),
@@ -420,6 +432,22 @@ fn surface_options_and_time_selections_are_checked() {
     let (code, err) = surface(&["--cell-size=0"]);
     assert_eq!(code, 1);
     assert!(err.contains("--cell-size"), "{err}");
+    // a post-processing override names the valid methods or the accepted range
+    let (code, err) = surface(&["--spray", "foam"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--spray 'foam'") && err.contains("none, drop, spheres"),
+        "{err}"
+    );
+    let (code, err) = surface(&["--decimation", "quadric"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("edgeCollapse"), "{err}");
+    let (code, err) = surface(&["--min-piece-particles=-1"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--min-piece-particles") && err.contains("≥ 0"),
+        "{err}"
+    );
     // a malformed selection says so; one that matches nothing lists the times there are
     let (code, err) = surface(&["--time", "0.1:x"]);
     assert_eq!(code, 1);

@@ -560,3 +560,103 @@ fn deep_interior_leaves_one_closed_surface_without_inner_bubbles() {
         assert!(vol_err.abs() < tol);
     }
 }
+
+/// Law (Hoppe et al. 1993 edge collapse under Dey et al. 1999's link condition): contracting
+/// the marching-cubes slivers (edges under 0.2 cells) and valence-3 barnacles keeps each
+/// surface closed, manifold and oriented with the same Euler characteristic, changes the
+/// enclosed volume by less than 0.05 %, and removes most thin triangles. Measured on a jittered
+/// sphere with smoothing off (smoothing alone regularises the triangles too): triangles with a
+/// smallest angle under 5° go from 5.8 % (isotropic) and 5.1 % (anisotropic) to 0.17 % and
+/// 0.12 %; tolerance: below 0.3 % and a tenth of the raw share, and fewer triangles.
+#[test]
+fn sliver_removal_keeps_topology_and_volume() {
+    use sphwater::surface::postprocess::Decimation;
+    let mut x = sphere(12.0 * D, Vec3::zeros());
+    let mut rnd = uniform(11);
+    for p in x.iter_mut() {
+        *p += Vec3::new(rnd(), rnd(), rnd()) * (0.3 * D);
+    }
+    for method in [
+        Method::Isotropic,
+        Method::Anisotropic(YuTurk2010::default()),
+    ] {
+        let mut p = SurfaceParams {
+            method,
+            ..SurfaceParams::for_spacing(D)
+        };
+        p.post.smoothing = sphwater::surface::Smoothing::None;
+        let (clean, _) = run(&x, &p);
+        p.post.decimation = Decimation::None;
+        let (raw, _) = run(&x, &p);
+        let (tc, tr) = (topology(&clean), topology(&raw));
+        let thin = |m: &Mesh| {
+            let a = m.min_angles();
+            100.0 * a.iter().filter(|&&v| v < 5.0).count() as f64 / a.len() as f64
+        };
+        let (fc, fr) = (thin(&clean), thin(&raw));
+        let dv = 100.0 * (tc.volume / tr.volume - 1.0);
+        println!(
+            "jittered sphere R = 12 d ({method:?}): triangles {} -> {}, under 5°: {fr:.2} % -> \
+             {fc:.2} % (expected < 0.3 % and < a tenth), Euler {} -> {} (expected equal), volume change \
+             {dv:+.4} % (expected |·| < 0.05 %)",
+            raw.triangles.len(),
+            clean.triangles.len(),
+            tr.euler,
+            tc.euler
+        );
+        assert!(tc.closed && tc.manifold && tc.oriented);
+        assert_eq!(tc.degenerate_triangles, 0);
+        assert_eq!((tc.euler, tc.components), (tr.euler, tr.components));
+        assert!(dv.abs() < 0.05);
+        assert!(fr > 0.5, "the raw mesh should have slivers to remove");
+        assert!(fc < 0.3 && fc < 0.1 * fr);
+        assert!(clean.triangles.len() < raw.triangles.len());
+    }
+}
+
+/// Law: with `spray drop`, particles with fewer than `minNeighbours` (6) others within the
+/// kernel support are left out, and with `spray spheres` each becomes a closed icosphere
+/// enclosing exactly its volume d³, kept whatever `minPieceParticles` says. Set-up: a lattice
+/// sphere (every particle has ≥ 7 neighbours within 2d, even on its surface) plus three lone
+/// particles and a pair 1.5 d apart, all far from it. Expected: 5 spray particles; `drop`
+/// leaves 1 piece of the sphere's volume, `spheres` 1 + 5 pieces whose volume exceeds it by
+/// 5 d³ (to 1e-4 relative per sphere).
+#[test]
+fn spray_is_dropped_or_meshed_as_spheres_of_its_volume() {
+    use sphwater::surface::spray::Spray;
+    let mut x = sphere(8.0 * D, Vec3::zeros());
+    x.push(Vec3::new(20.0 * D, 0.0, 0.0));
+    x.push(Vec3::new(0.0, 20.0 * D, 0.0));
+    x.push(Vec3::new(0.0, -20.0 * D, 0.0));
+    x.push(Vec3::new(0.0, 0.0, 20.0 * D));
+    x.push(Vec3::new(0.0, 0.0, 21.5 * D));
+    let mut p = SurfaceParams::for_spacing(D);
+    p.spray = Spray::Drop { min_neighbours: 6 };
+    let (dropped, sd) = run(&x, &p);
+    p.spray = Spray::Spheres {
+        min_neighbours: 6,
+        subdivisions: 1,
+    };
+    let (spheres, ss) = run(&x, &p);
+    let (td, ts) = (topology(&dropped), topology(&spheres));
+    let d3 = (D as f64).powi(3);
+    let extra = (ts.volume - td.volume) / d3;
+    println!(
+        "sphere of {} particles + 5 far away: spray {} / {} (expected 5); drop: {} piece(s) \
+         (expected 1); spheres: {} pieces (expected 6), {} triangles more (expected 5 × 80), \
+         volume more by {extra:.5} d³ (expected 5)",
+        x.len() - 5,
+        sd.spray_particles,
+        ss.spray_particles,
+        td.components,
+        ts.components,
+        spheres.triangles.len() - dropped.triangles.len()
+    );
+    assert_eq!((sd.spray_particles, ss.spray_particles), (5, 5));
+    assert_eq!(td.components, 1);
+    assert_eq!(ts.components, 6);
+    assert_eq!(spheres.triangles.len() - dropped.triangles.len(), 400);
+    assert!(ts.closed && ts.manifold && ts.oriented);
+    assert!((extra - 5.0).abs() < 5e-4);
+    assert_eq!(spheres.normals.len(), spheres.vertices.len());
+}

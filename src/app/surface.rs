@@ -57,6 +57,16 @@ pub struct SurfaceOptions {
     pub output: Option<PathBuf>,
     /// Another surfaceDict, relative to the case (OpenFOAM's `-dict`).
     pub dict: Option<PathBuf>,
+    /// `decimation` method name, overriding surfaceDict (its default parameters).
+    pub decimation: Option<String>,
+    /// `smoothing` method name, overriding surfaceDict.
+    pub smoothing: Option<String>,
+    /// `spray` method name, overriding surfaceDict.
+    pub spray: Option<String>,
+    /// `minPieceParticles`, overriding surfaceDict.
+    pub min_piece_particles: Option<f64>,
+    /// `normalSmoothing` iterations, overriding surfaceDict.
+    pub normal_smoothing: Option<f64>,
 }
 
 /// The stages whose seconds `--timings` prints, in pipeline order.
@@ -114,6 +124,10 @@ pub struct SurfaceSummary {
     pub triangles: usize,
     /// Grid vertices touched over all frames.
     pub grid_vertices: u64,
+    /// Spray particles (dropped or meshed as spheres) over all frames.
+    pub spray_particles: usize,
+    /// Sliver edges and barnacle vertices contracted over all frames.
+    pub collapsed: usize,
     /// Per frame, in frame order.
     pub frame_times: Vec<FrameTimes>,
     /// Wall-clock seconds.
@@ -165,6 +179,10 @@ impl std::fmt::Display for SurfaceSummary {
         writeln!(f, "  frames               {}", self.frames)?;
         writeln!(f, "  triangles            {}", self.triangles)?;
         writeln!(f, "  grid vertices touched {}", self.grid_vertices)?;
+        writeln!(f, "  slivers collapsed    {}", self.collapsed)?;
+        if self.spray_particles > 0 {
+            writeln!(f, "  spray particles      {}", self.spray_particles)?;
+        }
         let stages: Vec<String> = STAGES
             .iter()
             .zip(self.stage_sums())
@@ -327,6 +345,20 @@ fn check_options(opts: &SurfaceOptions) -> Result<()> {
         if !(i > 0.0 && i < 1.0) {
             return Err(Error::Usage(format!(
                 "--iso-value must lie in (0, 1), found {i}"
+            )));
+        }
+    }
+    if let Some(v) = opts.min_piece_particles {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(Error::Usage(format!(
+                "--min-piece-particles must be a number of particle volumes ≥ 0, found {v}"
+            )));
+        }
+    }
+    if let Some(v) = opts.normal_smoothing {
+        if !(v >= 0.0 && v.fract() == 0.0 && v <= 1e4) {
+            return Err(Error::Usage(format!(
+                "--normal-smoothing must be a whole number of iterations in [0, 10000], found {v}"
             )));
         }
     }
@@ -540,6 +572,28 @@ fn settings(dir: &Path, opts: &SurfaceOptions, spacing: f64) -> Result<SurfaceSe
     if let Some(n) = &opts.name {
         settings.name = n.clone();
     }
+    let dict = dict.as_ref();
+    if let Some(m) = &opts.decimation {
+        params.post.decimation = override_method(
+            &crate::surface::postprocess::DECIMATION,
+            "--decimation",
+            m,
+            dict,
+        )?;
+    }
+    if let Some(m) = &opts.smoothing {
+        params.post.smoothing =
+            override_method(&crate::surface::postprocess::FAMILY, "--smoothing", m, dict)?;
+    }
+    if let Some(m) = &opts.spray {
+        params.spray = override_method(&crate::surface::spray::FAMILY, "--spray", m, dict)?;
+    }
+    if let Some(v) = opts.min_piece_particles {
+        params.post.min_piece_particles = v as Real;
+    }
+    if let Some(v) = opts.normal_smoothing {
+        params.post.normal_smoothing = v as usize;
+    }
     // the dictionary passed this check alone, so only an override can fail it here: the cell
     // size, against the dictionary's kernelRadius
     check_params(&settings.params).map_err(|e| {
@@ -549,6 +603,31 @@ fn settings(dir: &Path, opts: &SurfaceOptions, spacing: f64) -> Result<SurfaceSe
         })
     })?;
     Ok(settings)
+}
+
+/// The method `name` of `family`, chosen on the command line: with the parameters that
+/// surfaceDict gives when it names the same method, else with the method's defaults.
+fn override_method<T>(
+    family: &crate::registry::Family<T, ()>,
+    flag: &str,
+    name: &str,
+    dict: Option<&crate::case::foam::Dict>,
+) -> Result<T> {
+    let Some(entry) = family.entry(name) else {
+        return Err(Error::Usage(format!(
+            "unknown {flag} '{name}'; valid: {}",
+            crate::registry::FamilyInfo::names(family)
+        )));
+    };
+    if let Some(d) = dict {
+        let same = d.subdict_opt(family.key).and_then(|s| s.word("type").ok()) == Some(name);
+        if same {
+            let mut ignored = Vec::new();
+            return Ok(crate::case::methods::select(d, family, &(), &mut ignored)?);
+        }
+    }
+    let params = crate::registry::Params::new(&entry.method, &[]);
+    (entry.build)(&params, &()).map_err(|e| Error::Usage(format!("{flag} {name}: {}", e.message)))
 }
 
 /// A frame's particles as read.
@@ -742,6 +821,8 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
     for f in &summary.frame_times {
         summary.triangles += f.stats.triangles;
         summary.grid_vertices += f.stats.grid_vertices_touched;
+        summary.spray_particles += f.stats.spray_particles;
+        summary.collapsed += f.stats.collapsed;
     }
     summary.frames = summary.frame_times.len();
     summary.wall_seconds = started.elapsed().as_secs_f64();

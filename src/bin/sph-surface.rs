@@ -35,6 +35,22 @@ struct Args {
     /// `isotropic` or `anisotropic` (overrides system/surfaceDict)
     #[arg(long)]
     method: Option<String>,
+    /// Sliver removal: `edgeCollapse` or `none` (overrides system/surfaceDict's `decimation`)
+    #[arg(long, value_name = "NAME")]
+    decimation: Option<String>,
+    /// Vertex smoothing: `taubin` or `none` (overrides `smoothing`)
+    #[arg(long, value_name = "NAME")]
+    smoothing: Option<String>,
+    /// Spray particles: `none`, `drop` or `spheres` (overrides `spray`)
+    #[arg(long, value_name = "NAME")]
+    spray: Option<String>,
+    /// Pieces enclosing fewer particle volumes are removed; 0 keeps all (overrides
+    /// `minPieceParticles`)
+    #[arg(long, value_name = "N")]
+    min_piece_particles: Option<f64>,
+    /// Normal smoothing iterations (overrides `normalSmoothing`)
+    #[arg(long, value_name = "N")]
+    normal_smoothing: Option<f64>,
     /// Marching-cubes cell size as a multiple of particleSpacing
     #[arg(long)]
     cell_size: Option<f64>,
@@ -110,6 +126,11 @@ fn run(args: Args) -> Result<(), Box<sphwater::Error>> {
         rho0: args.rho0,
         output: args.output,
         dict: args.dict,
+        decimation: args.decimation,
+        smoothing: args.smoothing,
+        spray: args.spray,
+        min_piece_particles: args.min_piece_particles,
+        normal_smoothing: args.normal_smoothing,
     };
     if args.reindex {
         let n = sphwater::app::run_reindex(&case, &opts)?;

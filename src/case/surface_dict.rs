@@ -58,6 +58,8 @@ pub const KEYS: &[&str] = &[
     "velocity",
     "name",
     "formats",
+    "decimation",
+    "spray",
     "smoothing",
     "minPieceParticles",
     "normalSmoothing",
@@ -110,6 +112,13 @@ impl SurfaceSettings {
             ));
         }
         params.attributes = d.boolean_or("velocity", true)?;
+        params.post.decimation = select(
+            d,
+            &crate::surface::postprocess::DECIMATION,
+            &(),
+            &mut warnings,
+        )?;
+        params.spray = select(d, &crate::surface::spray::FAMILY, &(), &mut warnings)?;
         params.post.smoothing =
             select(d, &crate::surface::postprocess::FAMILY, &(), &mut warnings)?;
         let min_piece = d.scalar_or("minPieceParticles", params.post.min_piece_particles as f64)?;

@@ -69,6 +69,58 @@ impl Mesh {
         }
     }
 
+    /// Keeps the vertices with `keep(i)` (positions, normals, velocity), renumbered in their
+    /// old order, and returns each old vertex's new index (`u32::MAX` for a dropped one). The
+    /// triangles are left to the caller, which knows which of them go.
+    pub fn retain_vertices(&mut self, keep: impl Fn(usize) -> bool) -> Vec<u32> {
+        let nv = self.vertices.len();
+        let mut new_index = vec![u32::MAX; nv];
+        let mut next = 0u32;
+        for (i, slot) in new_index.iter_mut().enumerate() {
+            if keep(i) {
+                *slot = next;
+                next += 1;
+            }
+        }
+        let pick = |v: &[Vec3]| -> Vec<Vec3> {
+            v.iter()
+                .zip(&new_index)
+                .filter(|(_, &k)| k != u32::MAX)
+                .map(|(p, _)| *p)
+                .collect()
+        };
+        self.vertices = pick(&self.vertices);
+        if !self.normals.is_empty() {
+            self.normals = pick(&self.normals);
+        }
+        if let Some(v) = &self.velocity {
+            self.velocity = Some(pick(v));
+        }
+        new_index
+    }
+
+    /// Smallest interior angle of every triangle [degrees] (0 for a degenerate one): the
+    /// usual quality measure of a triangulation; marching cubes leaves slivers near 0°.
+    pub fn min_angles(&self) -> Vec<f64> {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let p = t.map(|i| self.vertices[i as usize].cast::<f64>());
+                (0..3)
+                    .map(|k| {
+                        let (u, w) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+                        let d = u.norm() * w.norm();
+                        if d > 0.0 {
+                            (u.dot(&w) / d).clamp(-1.0, 1.0).acos().to_degrees()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect()
+    }
+
     /// Axis-aligned bounding box of the vertices (zeros for an empty mesh).
     pub fn bounding_box(&self) -> (Vec3, Vec3) {
         crate::neighbors::bounding_box(&self.vertices)

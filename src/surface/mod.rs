@@ -27,8 +27,14 @@
 //! 4. **Normals** `n = −∇c/|∇c|` analytically from the kernel gradients at each mesh vertex;
 //!    optional Shepard-normalised velocity per vertex; with anisotropic kernels, each vertex
 //!    moved back by the interpolated bias of the centre smoothing, so the volume is kept.
-//! 5. **Post-processing** ([`postprocess`]): Taubin λ|μ smoothing of the vertices, removal of
-//!    pieces smaller than `minPieceParticles` particle volumes, optional normal smoothing.
+//! 5. **Post-processing** ([`postprocess`]): removal of pieces smaller than
+//!    `minPieceParticles` particle volumes, topology-preserving contraction of marching-cubes
+//!    slivers and barnacles, Taubin λ|μ smoothing of the vertices, the piece filter again,
+//!    optional normal smoothing.
+//!
+//! Before step 1, with `spray drop` or `spray spheres`, the particles with fewer than
+//! `minNeighbours` neighbours are set aside ([`spray`]); `spheres` meshes each as an icosphere
+//! of its volume after step 5.
 //!
 //! Blocks are processed in parallel (rayon); vertex numbering follows block key order and local
 //! edge order, and each vertex's sums run over particles in a fixed order, so the mesh is
@@ -57,6 +63,7 @@ pub mod marching_cubes;
 pub mod mesh;
 pub mod postprocess;
 pub mod sparse_grid;
+pub mod spray;
 
 use std::time::Instant;
 
@@ -119,6 +126,8 @@ pub struct SurfaceParams {
     pub attributes: bool,
     /// Mesh smoothing, small-piece removal and normal smoothing after marching cubes.
     pub post: PostProcess,
+    /// What happens to particles with too few neighbours ([`spray`]).
+    pub spray: spray::Spray,
 }
 
 impl SurfaceParams {
@@ -134,6 +143,7 @@ impl SurfaceParams {
             iso_value: 0.5,
             attributes: false,
             post: PostProcess::default(),
+            spray: spray::Spray::None,
         }
     }
 
@@ -227,6 +237,10 @@ pub struct SurfaceStats {
     pub t_post: f64,
     /// Pieces removed as smaller than `minPieceParticles` particle volumes.
     pub pieces_removed: usize,
+    /// Particles classified as spray (dropped or meshed as spheres; 0 with `spray none`).
+    pub spray_particles: usize,
+    /// Short edges and valence-3 vertices contracted by the sliver removal.
+    pub collapsed: usize,
     /// Everything [s].
     pub t_total: f64,
 }
@@ -268,20 +282,55 @@ pub fn reconstruct(
     input: &ParticleInput,
     params: &SurfaceParams,
 ) -> Result<(Mesh, SurfaceStats), SurfaceError> {
-    crate::with_kernel!(params.kernel, K => reconstruct_with::<K>(input, params))
-}
-
-fn reconstruct_with<K: KernelSet>(
-    input: &ParticleInput,
-    params: &SurfaceParams,
-) -> Result<(Mesh, SurfaceStats), SurfaceError> {
+    let Some(min_nb) = params.spray.min_neighbours() else {
+        return crate::with_kernel!(params.kernel, K => reconstruct_with::<K>(input, params));
+    };
+    // spray: classify, reconstruct the rest, then (for `spheres`) mesh the spray
     let t_start = Instant::now();
     params.validate()?;
-    let n = input.x.len();
-    let mut stats = SurfaceStats {
-        particles: n,
-        ..Default::default()
+    check_input(input)?;
+    let is_spray = spray::classify(input.x, params.kernel_radius, min_nb);
+    let keep: Vec<usize> = (0..input.x.len()).filter(|&i| !is_spray[i]).collect();
+    let pick = |a: &[Vec3], idx: &[usize]| -> Vec<Vec3> { idx.iter().map(|&i| a[i]).collect() };
+    let x = pick(input.x, &keep);
+    let rho: Option<Vec<Real>> = input.rho.map(|r| keep.iter().map(|&i| r[i]).collect());
+    let v: Option<Vec<Vec3>> = input.v.map(|v| pick(v, &keep));
+    let rest = ParticleInput {
+        x: &x,
+        rho: rho.as_deref(),
+        v: v.as_deref(),
+        ..*input
     };
+    let (mut mesh, mut stats) =
+        crate::with_kernel!(params.kernel, K => reconstruct_with::<K>(&rest, params))?;
+    stats.particles = input.x.len();
+    stats.spray_particles = input.x.len() - keep.len();
+    if let spray::Spray::Spheres { subdivisions, .. } = params.spray {
+        let t5 = Instant::now();
+        let idx: Vec<usize> = (0..input.x.len()).filter(|&i| is_spray[i]).collect();
+        let vols: Vec<Real> = idx
+            .iter()
+            .map(|&i| particle_volume(input, params, i))
+            .collect::<Result<_, _>>()?;
+        let vel = (params.attributes && input.v.is_some()).then(|| pick(input.v.unwrap(), &idx));
+        spray::append_spheres(
+            &mut mesh,
+            &pick(input.x, &idx),
+            &vols,
+            vel.as_deref(),
+            subdivisions,
+        );
+        stats.t_post += t5.elapsed().as_secs_f64();
+        stats.vertices = mesh.vertices.len();
+        stats.triangles = mesh.triangles.len();
+    }
+    stats.t_total = t_start.elapsed().as_secs_f64();
+    Ok((mesh, stats))
+}
+
+/// Array lengths and finite positions.
+fn check_input(input: &ParticleInput) -> Result<(), SurfaceError> {
+    let n = input.x.len();
     if let Some(r) = input.rho {
         if r.len() != n {
             return Err(SurfaceError::LengthMismatch {
@@ -300,9 +349,6 @@ fn reconstruct_with<K: KernelSet>(
             });
         }
     }
-    if n == 0 {
-        return Ok((Mesh::default(), stats));
-    }
     if let Some(i) = input
         .x
         .iter()
@@ -313,14 +359,26 @@ fn reconstruct_with<K: KernelSet>(
             what: "non-finite position".into(),
         });
     }
-    let base_vol = if input.mass > 0.0 {
+    Ok(())
+}
+
+/// The volume `m/ρ_i` of particle `i` (`d³` when the input has no mass).
+fn particle_volume(
+    input: &ParticleInput,
+    params: &SurfaceParams,
+    i: usize,
+) -> Result<Real, SurfaceError> {
+    let v = if input.mass > 0.0 {
         if !(input.rho0 > 0.0) && input.rho.is_none() {
             return Err(SurfaceError::InvalidParameter(format!(
                 "rho0 = {} must be > 0 when no densities are given",
                 input.rho0
             )));
         }
-        None
+        match input.rho {
+            Some(r) => input.mass / r[i],
+            None => input.mass / input.rho0,
+        }
     } else {
         let d = params.particle_spacing;
         if !(d > 0.0 && d.is_finite()) {
@@ -328,23 +386,34 @@ fn reconstruct_with<K: KernelSet>(
                 "mass ≤ 0 needs particle_spacing > 0 (got {d})"
             )));
         }
-        Some(d * d * d)
+        d * d * d
     };
-    let volume_of = |i: usize| -> Result<Real, SurfaceError> {
-        let v = match (base_vol, input.rho) {
-            (Some(v), _) => v,
-            (None, Some(r)) => input.mass / r[i],
-            (None, None) => input.mass / input.rho0,
-        };
-        if v > 0.0 && v.is_finite() {
-            Ok(v)
-        } else {
-            Err(SurfaceError::BadParticle {
-                index: i,
-                what: format!("particle volume m/ρ = {v} is not positive"),
-            })
-        }
+    if v > 0.0 && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SurfaceError::BadParticle {
+            index: i,
+            what: format!("particle volume m/ρ = {v} is not positive"),
+        })
+    }
+}
+
+fn reconstruct_with<K: KernelSet>(
+    input: &ParticleInput,
+    params: &SurfaceParams,
+) -> Result<(Mesh, SurfaceStats), SurfaceError> {
+    let t_start = Instant::now();
+    params.validate()?;
+    let n = input.x.len();
+    let mut stats = SurfaceStats {
+        particles: n,
+        ..Default::default()
     };
+    check_input(input)?;
+    if n == 0 {
+        return Ok((Mesh::default(), stats));
+    }
+    let volume_of = |i: usize| particle_volume(input, params, i);
     let h = params.kernel_radius;
     let want_vel = params.attributes && input.v.is_some();
 
@@ -452,7 +521,9 @@ fn reconstruct_with<K: KernelSet>(
     stats.t_assemble = t4.elapsed().as_secs_f64();
     let t5 = Instant::now();
     let d = params.particle_spacing;
-    stats.pieces_removed = params.post.apply(&mut mesh, d * d * d).pieces_removed;
+    let post = params.post.apply(&mut mesh, d * d * d, params.cell_size);
+    stats.pieces_removed = post.pieces_removed;
+    stats.collapsed = post.collapse.edges + post.collapse.barnacles;
     stats.t_post = t5.elapsed().as_secs_f64();
     stats.vertices = mesh.vertices.len();
     stats.triangles = mesh.triangles.len();

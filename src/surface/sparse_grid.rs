@@ -307,3 +307,71 @@ pub fn splat_block<K: KernelSet>(
     }
     evals
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::CubicSpline;
+
+    /// Regression (damBreak t = 0.8 s, "edge not in neighbour"): a vertex on the face shared by
+    /// two blocks must get the same bits from both, or the two blocks can disagree on which
+    /// side of the iso-value it lies and leave a crack. Random kernels of random size over
+    /// 4 × 2 × 2 blocks; every shared face of every neighbour pair, along all three axes.
+    #[test]
+    fn shared_block_faces_get_the_same_bits_from_both_blocks() {
+        let mut s = 12345u64;
+        let mut u = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as Real / (1u64 << 24) as Real
+        };
+        let cell = 0.0031;
+        let span = Vec3::new(4.0, 2.0, 2.0) * (BLOCK as Real * cell);
+        let splats: Vec<Splat> = (0..4000)
+            .map(|_| {
+                let c = Vec3::new(u() * span.x, u() * span.y, u() * span.z);
+                Splat::isotropic(c, 0.008 + 0.01 * u(), 1e-7)
+            })
+            .collect();
+        let spec = GridSpec::around(&splats, cell).unwrap();
+        let lists = build_block_lists(&spec, &splats);
+        let n = BV * BV * BV;
+        let (mut va, mut vb) = (vec![0.0; n], vec![0.0; n]);
+        let (mut compared, mut differ) = (0usize, 0usize);
+        for (b, key) in lists.keys.iter().enumerate() {
+            splat_block::<CubicSpline>(&spec, *key, &splats, &[], lists.list(b), &mut va);
+            for axis in 0..3 {
+                let mut nk = *key;
+                nk[axis] += 1;
+                let Some(&nb) = lists.index.get(&nk) else {
+                    continue;
+                };
+                splat_block::<CubicSpline>(
+                    &spec,
+                    nk,
+                    &splats,
+                    &[],
+                    lists.list(nb as usize),
+                    &mut vb,
+                );
+                for p in 0..BV {
+                    for q in 0..BV {
+                        let (ia, ib) = match axis {
+                            0 => (local_index(BV - 1, p, q), local_index(0, p, q)),
+                            1 => (local_index(p, BV - 1, q), local_index(p, 0, q)),
+                            _ => (local_index(p, q, BV - 1), local_index(p, q, 0)),
+                        };
+                        if va[ia] > 0.0 {
+                            compared += 1;
+                            differ += (va[ia].to_bits() != vb[ib].to_bits()) as usize;
+                        }
+                    }
+                }
+            }
+        }
+        println!("shared face vertices with kernel support: {compared}, differing bits: {differ} (expected 0)");
+        assert!(compared > 1000, "the test needs shared faces");
+        assert_eq!(differ, 0);
+    }
+}

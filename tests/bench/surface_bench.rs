@@ -5,7 +5,8 @@
 //! ```text
 //! cargo run --release --example surface_bench -- IN OUT.ply --spacing D [--method iso|aniso]
 //!     [--h-factor 2] [--cell-factor 0.5] [--iso 0.5] [--kernel cubicSpline] [--lambda 0.9]
-//!     [--mu -0.95] [--threads N] [--mass M --rho0 R]
+//!     [--mu -0.95] [--threads N] [--mass M --rho0 R] [--min-edge 0.2 (0: no decimation)]
+//!     [--smoothing-iters 20] [--min-piece 8] [--normal-smoothing 0]
 //! ```
 //! `--h-factor` and `--cell-factor` are multiples of the spacing `D`.
 
@@ -15,6 +16,7 @@ use sphwater::io::particle_files::read_particles;
 use sphwater::io::ply::write_mesh;
 use sphwater::kernel::KernelChoice;
 use sphwater::surface::{
+    postprocess::{Decimation, EdgeCollapse},
     reconstruct, topology, Method, ParticleInput, PostProcess, Smoothing, SurfaceParams,
     Taubin1995, YuTurk2010,
 };
@@ -32,6 +34,15 @@ fn post(num: &dyn Fn(&str, f32) -> f32) -> PostProcess {
     };
     p.min_piece_particles = num("--min-piece", p.min_piece_particles);
     p.normal_smoothing = num("--normal-smoothing", 0.0) as usize;
+    let me = num("--min-edge", 0.2);
+    p.decimation = if me == 0.0 {
+        Decimation::None
+    } else {
+        Decimation::EdgeCollapse(EdgeCollapse {
+            min_edge_cells: me,
+            ..Default::default()
+        })
+    };
     p
 }
 
@@ -103,6 +114,15 @@ fn main() {
     .expect("write");
     let t_write = t1.elapsed().as_secs_f64();
     let t = topology(&mesh);
+    let angles = mesh.min_angles();
+    let below =
+        |deg: f64| angles.iter().filter(|&&a| a < deg).count() as f64 / angles.len().max(1) as f64;
+    println!(
+        "quality: triangles with min angle < 5°: {:.2} %, < 10°: {:.2} %, < 20°: {:.2} %",
+        100.0 * below(5.0),
+        100.0 * below(10.0),
+        100.0 * below(20.0)
+    );
     println!(
         "particles={} vertices={} triangles={} blocks={} kernel_evals={} closed={} manifold={} \
          components={} euler={} volume={:.6e} area={:.6e} t_read={:.3} t_neighbors={:.3} \

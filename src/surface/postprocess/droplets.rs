@@ -47,28 +47,7 @@ pub fn remove_small_pieces(mesh: &mut Mesh, min_volume: f64) -> usize {
         return 0;
     }
     let keep = |i: usize| volume[root[i] as usize].abs() >= min_volume;
-    let mut new_index = vec![u32::MAX; nv];
-    let mut next = 0u32;
-    for (i, slot) in new_index.iter_mut().enumerate() {
-        if keep(i) {
-            *slot = next;
-            next += 1;
-        }
-    }
-    let pick = |v: &Vec<crate::math::Vec3>| -> Vec<crate::math::Vec3> {
-        v.iter()
-            .enumerate()
-            .filter(|(i, _)| keep(*i))
-            .map(|(_, p)| *p)
-            .collect()
-    };
-    mesh.vertices = pick(&mesh.vertices);
-    if !mesh.normals.is_empty() {
-        mesh.normals = pick(&mesh.normals);
-    }
-    if let Some(v) = &mesh.velocity {
-        mesh.velocity = Some(pick(v));
-    }
+    let new_index = mesh.retain_vertices(keep);
     mesh.triangles = mesh
         .triangles
         .iter()

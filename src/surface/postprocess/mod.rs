@@ -1,6 +1,7 @@
 //! Mesh post-processing, after marching cubes, in this order: removal of isolated pieces
 //! smaller than a given number of particle volumes ([`droplets`]; first, so nothing is spent on
-//! them), volume-preserving smoothing of the vertex positions (the `smoothing` family of
+//! them), removal of marching-cubes slivers and barnacles by topology-preserving edge collapse
+//! (the `decimation` family: `none` or [`edge_collapse_dey1999`]), volume-preserving smoothing of the vertex positions (the `smoothing` family of
 //! `system/surfaceDict`: `none` or Taubin's λ|μ filter, [`taubin1995`]), and smoothing of the
 //! vertex normals.
 //!
@@ -10,6 +11,7 @@
 //! of threads.
 
 pub mod droplets;
+pub mod edge_collapse_dey1999;
 pub mod taubin1995;
 
 use rayon::prelude::*;
@@ -17,7 +19,34 @@ use rayon::prelude::*;
 use super::mesh::Mesh;
 use crate::math::{Real, Vec3};
 use crate::registry::{Entry, Family, Method};
+pub use edge_collapse_dey1999::EdgeCollapse;
 pub use taubin1995::Taubin1995;
+
+/// The `decimation` family of `system/surfaceDict`.
+pub static DECIMATION: Family<Decimation, ()> = Family {
+    key: "decimation",
+    default: "edgeCollapse",
+    entries: &[DECIMATION_NONE, edge_collapse_dey1999::ENTRY],
+};
+
+const DECIMATION_NONE: Entry<Decimation, ()> = Entry {
+    method: Method {
+        name: "none",
+        summary: "every marching-cubes triangle is kept",
+        citation: "-",
+        params: &[],
+    },
+    build: |_, _| Ok(Decimation::None),
+};
+
+/// Removal of marching-cubes slivers, as chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Decimation {
+    /// Every triangle is kept.
+    None,
+    /// Topology-preserving contraction of short edges and valence-3 vertices.
+    EdgeCollapse(EdgeCollapse),
+}
 
 /// The `smoothing` family of `system/surfaceDict`.
 pub static FAMILY: Family<Smoothing, ()> = Family {
@@ -48,6 +77,8 @@ pub enum Smoothing {
 /// The post-processing steps and their parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PostProcess {
+    /// Sliver and barnacle removal.
+    pub decimation: Decimation,
     /// Vertex smoothing.
     pub smoothing: Smoothing,
     /// Pieces (connected components) enclosing less than this many particle volumes are
@@ -61,6 +92,7 @@ pub struct PostProcess {
 impl Default for PostProcess {
     fn default() -> Self {
         Self {
+            decimation: Decimation::EdgeCollapse(EdgeCollapse::default()),
             smoothing: Smoothing::Taubin(Taubin1995::default()),
             min_piece_particles: 8.0,
             normal_smoothing: 0,
@@ -75,6 +107,8 @@ pub struct PostStats {
     pub pieces_removed: usize,
     /// Triangles removed with them.
     pub triangles_removed: usize,
+    /// What the sliver removal did.
+    pub collapse: edge_collapse_dey1999::CollapseStats,
 }
 
 impl PostProcess {
@@ -92,8 +126,9 @@ impl PostProcess {
         Ok(())
     }
 
-    /// Applies the steps to `mesh`; `particle_volume` [m³] scales the piece filter.
-    pub fn apply(&self, mesh: &mut Mesh, particle_volume: Real) -> PostStats {
+    /// Applies the steps to `mesh`; `particle_volume` [m³] scales the piece filter, `cell` [m]
+    /// (the marching-cubes cell) the sliver removal.
+    pub fn apply(&self, mesh: &mut Mesh, particle_volume: Real, cell: Real) -> PostStats {
         let mut stats = PostStats::default();
         if mesh.triangles.is_empty() {
             return stats;
@@ -105,6 +140,9 @@ impl PostProcess {
                 (self.min_piece_particles * particle_volume) as f64,
             );
             stats.triangles_removed = before - mesh.triangles.len();
+        }
+        if let Decimation::EdgeCollapse(c) = &self.decimation {
+            stats.collapse = c.apply(mesh, cell);
         }
         if matches!(self.smoothing, Smoothing::None) && self.normal_smoothing == 0 {
             return stats;
