@@ -101,18 +101,25 @@ impl ChunkLists {
         *self.off.last().unwrap_or(&0) as usize
     }
     /// Calls `f(n, j)` for the chunk's `l`-th particle's neighbours `j`, `n` counting from 0.
+    ///
+    /// `f` is called from one place: with a loop per layout (relative or absolute indices) it
+    /// had two call sites, and the force pass's closure, too large to be inlined twice, was
+    /// called per pair with its captures reloaded from memory (~140 instructions per pair,
+    /// measured with callgrind). The layout test per entry is the same for the whole chunk, so
+    /// it is predicted.
     #[inline(always)]
     pub fn for_each(&self, l: usize, mut f: impl FnMut(usize, usize)) {
         let r = self.range(l);
-        if self.wide {
-            for (n, &j) in self.far[r].iter().enumerate() {
-                f(n, j as usize);
-            }
+        let i = (self.first + l) as isize;
+        let (near, far): (&[i16], &[u32]) = if self.wide {
+            (&[], &self.far[r])
         } else {
-            let i = (self.first + l) as isize;
-            for (n, &d) in self.near[r].iter().enumerate() {
-                f(n, (i + d as isize) as usize);
-            }
+            (&self.near[r], &[])
+        };
+        let rel = near.iter().map(move |&d| (i + d as isize) as usize);
+        let abs = far.iter().map(|&j| j as usize);
+        for (n, j) in rel.chain(abs).enumerate() {
+            f(n, j);
         }
     }
     /// Calls `f(j, data[e])` for the chunk's `l`-th particle's neighbours `j`, `e` the entry:

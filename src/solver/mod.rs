@@ -81,6 +81,9 @@ pub struct Methods {
     pub pressure_solver: PressureSolver,
 }
 
+/// A const parameter of [`Sph::forces_with`] taken from the set-up at run time.
+const RUNTIME: u8 = u8::MAX;
+
 /// Particles per parallel work item.
 pub(crate) const CHUNK: usize = 256;
 
@@ -666,7 +669,27 @@ impl<K: KernelSet> Sph<K> {
         }
     }
 
+    /// The force pass, with the per-pair choices made at compile time for the shipped
+    /// cases' methods (artificial viscosity, cohesion, WCSPH pressure) and at run time for
+    /// the others: the per-pair tests of the methods' kinds, reloaded from the stack in the
+    /// force loop, cost ~30 % of its instructions (callgrind).
     fn forces(&mut self) {
+        let st = &self.setup;
+        let shipped = matches!(st.viscosity, Viscosity::Artificial { .. })
+            && matches!(st.surface_tension, SurfaceTension::Becker2007 { .. })
+            && !st.pressure_solver.implicit()
+            && st.pressure_force != PressureForce::Muller2003;
+        if shipped {
+            self.forces_with::<2, 2, 1>();
+        } else {
+            self.forces_with::<RUNTIME, RUNTIME, RUNTIME>();
+        }
+    }
+
+    /// [`Sph::forces`] for viscosity kind `VISC` (0 none, 1 Müller, 2 artificial), surface
+    /// tension kind `ST` (0 none, 1 Müller, 2 Becker–Teschner) and `EXPLICIT` pressure (1 WCSPH
+    /// with Becker–Teschner's symmetric form, 0 implicit), each [`RUNTIME`]: from the set-up.
+    fn forces_with<const VISC: u8, const ST: u8, const EXPLICIT: u8>(&mut self) {
         let (k, st) = (&self.k, &self.setup);
         let (nl, bl) = (&self.nl, &self.bl);
         let (x, v, rho, p, pr2) = (
@@ -712,7 +735,6 @@ impl<K: KernelSet> Sph<K> {
         // loads only (with p_b/ρ_b² = 0, the fluid particle's own κ_i/ρ_i on the wall)
         let explicit_pressure = !st.pressure_solver.implicit();
         let pair_cache = (!explicit_pressure).then_some(&self.implicit);
-        let needs_r = visc_kind == 1 || st_kind == 1;
         let inv_m = 1.0 / m;
         let bnd = self.bnd.as_ref();
         let wall_nu = st.wall_nu;
@@ -732,6 +754,17 @@ impl<K: KernelSet> Sph<K> {
             .zip(self.load_parts.par_chunks_mut(stride))
             .enumerate()
             .for_each(|(c, (out, loads))| {
+                // the kinds as constants where the instance fixes them (here, inside the
+                // closure: read through its captures they stayed loads from memory)
+                let visc_kind = if VISC == RUNTIME { visc_kind } else { VISC };
+                let st_kind = if ST == RUNTIME { st_kind } else { ST };
+                let (explicit_pressure, muller_pressure) = if EXPLICIT == RUNTIME {
+                    (explicit_pressure, muller_pressure)
+                } else {
+                    (EXPLICIT == 1, false)
+                };
+                let pair_cache = if EXPLICIT == 1 { None } else { pair_cache };
+                let needs_r = visc_kind == 1 || st_kind == 1;
                 for l in 0..out.len() {
                     let i = c * CHUNK + l;
                     let (xi, vi, rhoi, pi) = (x[i], v[i], rho[i], p[i]);
