@@ -670,8 +670,8 @@ impl<K: KernelSet> Sph<K> {
     }
 
     /// The force pass, with the per-pair choices made at compile time for the shipped
-    /// cases' methods (artificial viscosity, cohesion, WCSPH pressure) and at run time for
-    /// the others: the per-pair tests of the methods' kinds, reloaded from the stack in the
+    /// cases' methods (artificial viscosity, cohesion, WCSPH or DFSPH pressure) and at run
+    /// time for the others: the per-pair tests of the methods' kinds, reloaded from the stack in the
     /// force loop, cost ~30 % of its instructions (callgrind).
     fn forces(&mut self) {
         let st = &self.setup;
@@ -679,8 +679,14 @@ impl<K: KernelSet> Sph<K> {
             && matches!(st.surface_tension, SurfaceTension::Becker2007 { .. })
             && !st.pressure_solver.implicit()
             && st.pressure_force != PressureForce::Muller2003;
+        let shipped_implicit = matches!(st.viscosity, Viscosity::Artificial { .. })
+            && matches!(st.surface_tension, SurfaceTension::Becker2007 { .. })
+            && st.pressure_solver.implicit();
         if shipped {
             self.forces_with::<2, 2, 1>();
+        } else if shipped_implicit {
+            // the same methods under DFSPH (`cases/damBreak` with `pressureSolver dfsph`)
+            self.forces_with::<2, 2, 0>();
         } else {
             self.forces_with::<RUNTIME, RUNTIME, RUNTIME>();
         }
