@@ -676,15 +676,11 @@ impl<K: KernelSet> Sph<K> {
     fn forces(&mut self) {
         let st = &self.setup;
         let shipped = matches!(st.viscosity, Viscosity::Artificial { .. })
-            && matches!(st.surface_tension, SurfaceTension::Becker2007 { .. })
-            && !st.pressure_solver.implicit()
-            && st.pressure_force != PressureForce::Muller2003;
-        let shipped_implicit = matches!(st.viscosity, Viscosity::Artificial { .. })
-            && matches!(st.surface_tension, SurfaceTension::Becker2007 { .. })
-            && st.pressure_solver.implicit();
-        if shipped {
+            && matches!(st.surface_tension, SurfaceTension::Becker2007 { .. });
+        let implicit = st.pressure_solver.implicit();
+        if shipped && !implicit && st.pressure_force != PressureForce::Muller2003 {
             self.forces_with::<2, 2, 1>();
-        } else if shipped_implicit {
+        } else if shipped && implicit {
             // the same methods under DFSPH (`cases/damBreak` with `pressureSolver dfsph`)
             self.forces_with::<2, 2, 0>();
         } else {

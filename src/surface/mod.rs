@@ -308,10 +308,14 @@ pub fn reconstruct(
     if let spray::Spray::Spheres { subdivisions, .. } = params.spray {
         let t5 = Instant::now();
         let idx: Vec<usize> = (0..input.x.len()).filter(|&i| is_spray[i]).collect();
-        let vols: Vec<Real> = idx
-            .iter()
-            .map(|&i| particle_volume(input, params, i))
-            .collect::<Result<_, _>>()?;
+        let vols: Vec<Real> = if idx.is_empty() {
+            Vec::new()
+        } else {
+            let rule = volume_rule(input, params)?;
+            idx.iter()
+                .map(|&i| particle_volume(input, rule, i))
+                .collect::<Result<_, _>>()?
+        };
         let vel = (params.attributes && input.v.is_some()).then(|| pick(input.v.unwrap(), &idx));
         spray::append_spheres(
             &mut mesh,
@@ -362,23 +366,20 @@ fn check_input(input: &ParticleInput) -> Result<(), SurfaceError> {
     Ok(())
 }
 
-/// The volume `m/ρ_i` of particle `i` (`d³` when the input has no mass).
-fn particle_volume(
+/// How the particle volumes come about, checked once: `Some(d³)` for every particle when the
+/// input has no mass, `None` for `m/ρ_i`.
+fn volume_rule(
     input: &ParticleInput,
     params: &SurfaceParams,
-    i: usize,
-) -> Result<Real, SurfaceError> {
-    let v = if input.mass > 0.0 {
+) -> Result<Option<Real>, SurfaceError> {
+    if input.mass > 0.0 {
         if !(input.rho0 > 0.0) && input.rho.is_none() {
             return Err(SurfaceError::InvalidParameter(format!(
                 "rho0 = {} must be > 0 when no densities are given",
                 input.rho0
             )));
         }
-        match input.rho {
-            Some(r) => input.mass / r[i],
-            None => input.mass / input.rho0,
-        }
+        Ok(None)
     } else {
         let d = params.particle_spacing;
         if !(d > 0.0 && d.is_finite()) {
@@ -386,7 +387,20 @@ fn particle_volume(
                 "mass ≤ 0 needs particle_spacing > 0 (got {d})"
             )));
         }
-        d * d * d
+        Ok(Some(d * d * d))
+    }
+}
+
+/// The volume `m/ρ_i` of particle `i` under `rule` ([`volume_rule`]).
+fn particle_volume(
+    input: &ParticleInput,
+    rule: Option<Real>,
+    i: usize,
+) -> Result<Real, SurfaceError> {
+    let v = match (rule, input.rho) {
+        (Some(v), _) => v,
+        (None, Some(r)) => input.mass / r[i],
+        (None, None) => input.mass / input.rho0,
     };
     if v > 0.0 && v.is_finite() {
         Ok(v)
@@ -413,7 +427,8 @@ fn reconstruct_with<K: KernelSet>(
     if n == 0 {
         return Ok((Mesh::default(), stats));
     }
-    let volume_of = |i: usize| particle_volume(input, params, i);
+    let rule = volume_rule(input, params)?;
+    let volume_of = |i: usize| particle_volume(input, rule, i);
     let h = params.kernel_radius;
     let want_vel = params.attributes && input.v.is_some();
 

@@ -185,11 +185,13 @@ impl<'a> Work<'a> {
         self.star(a, sa);
         self.star(b, sb);
         // the two triangles on ab
-        let shared: Vec<u32> = sa
-            .iter()
-            .copied()
-            .filter(|t| self.mesh.triangles[*t as usize].contains(&b))
-            .collect();
+        let shared = &mut buf.shared;
+        shared.clear();
+        shared.extend(
+            sa.iter()
+                .copied()
+                .filter(|t| self.mesh.triangles[*t as usize].contains(&b)),
+        );
         if shared.len() != 2 {
             return false;
         }
@@ -220,11 +222,7 @@ impl<'a> Work<'a> {
             return false;
         }
         for apex_v in [c, d] {
-            let (mut s, mut r) = (std::mem::take(&mut buf.s), std::mem::take(&mut buf.r));
-            let val = self.valence(apex_v, &mut s, &mut r);
-            buf.s = s;
-            buf.r = r;
-            if val <= 3 {
+            if self.valence(apex_v, &mut buf.s, &mut buf.r) <= 3 {
                 return false;
             }
         }
@@ -253,7 +251,7 @@ impl<'a> Work<'a> {
             }
         }
         // commit
-        for &t in &shared {
+        for &t in shared.iter() {
             self.alive[t as usize] = false;
         }
         for &t in sb.iter() {
@@ -293,6 +291,7 @@ impl<'a> Work<'a> {
 
 #[derive(Default)]
 struct Bufs {
+    shared: Vec<u32>,
     sa: Vec<u32>,
     sb: Vec<u32>,
     ra: Vec<u32>,
@@ -357,14 +356,13 @@ impl EdgeCollapse {
                 }
                 // into the nearest neighbour, which keeps its position
                 let pv = w.mesh.vertices[v as usize];
-                let mut ring = r.clone();
-                ring.sort_by(|&x, &y| {
+                r.sort_by(|&x, &y| {
                     let dx = (w.mesh.vertices[x as usize] - pv).norm_squared();
                     let dy = (w.mesh.vertices[y as usize] - pv).norm_squared();
                     dx.total_cmp(&dy).then(x.cmp(&y))
                 });
                 let mut done = false;
-                for &a in &ring {
+                for &a in &r {
                     let pa = w.mesh.vertices[a as usize];
                     if w.try_collapse(a, v, pa, &mut buf) {
                         done = true;
