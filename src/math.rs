@@ -12,6 +12,24 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 /// A 3×3 matrix of `Real`.
 pub type Mat3 = nalgebra::Matrix3<Real>;
 
+/// Four `Real`s in one vector register (SSE2 on x86-64, NEON on aarch64, plain arrays
+/// elsewhere): the lanes of the vectorised pair loops. Its `+ − × ÷ √` are the IEEE operations
+/// of the scalar type lane by lane, so a lane computes bit for bit what the scalar code does.
+pub type Lanes = wide::f32x4;
+/// Number of lanes in [`Lanes`].
+pub const LANES: usize = 4;
+
+/// Rows of [`LANES`] values as vectors. (`array::map(Lanes::from)` was not inlined in the
+/// solver's pair loops: a call per block, 9 % of a step.)
+#[inline(always)]
+pub fn to_lanes<const F: usize>(rows: [[Real; LANES]; F]) -> [Lanes; F] {
+    let mut out = [Lanes::ZERO; F];
+    for (o, r) in out.iter_mut().zip(rows) {
+        *o = Lanes::from(r);
+    }
+    out
+}
+
 /// π in working precision.
 pub const PI: Real = std::f32::consts::PI;
 

@@ -120,3 +120,49 @@ fn cubic_spline() {
 fn wendland_c2() {
     check_kernel::<WendlandC2>();
 }
+
+/// The four-lane kernel functions of the vectorised pair loops give, lane for lane, the bits
+/// of the scalar ones (inside the support, at its edge, beyond it).
+fn check_lanes<K: KernelSet>() {
+    use sphwater::math::Lanes;
+    let h: Real = 0.012;
+    let k = K::new(h);
+    let mut checked = 0;
+    for s in 0..200 {
+        let r: [Real; 4] = [0, 1, 2, 3].map(|q| h * (0.013 + (4 * s + q) as Real * 0.00141));
+        let r2 = r.map(|r| r * r);
+        let inv_r = r.map(|r| 1.0 / r);
+        let w = k.w_lanes(Lanes::from(r2)).to_array();
+        let g = k
+            .grad_scale_lanes(Lanes::from(r), Lanes::from(inv_r))
+            .to_array();
+        for q in 0..4 {
+            assert_eq!(
+                w[q].to_bits(),
+                k.w(r2[q]).to_bits(),
+                "{} w at r = {}",
+                K::NAME,
+                r[q]
+            );
+            assert_eq!(
+                g[q].to_bits(),
+                k.grad_scale(r[q], inv_r[q]).to_bits(),
+                "{} grad_scale at r = {}",
+                K::NAME,
+                r[q]
+            );
+            checked += 1;
+        }
+    }
+    println!(
+        "{}: {checked} distances up to 1.14 h, lanes == scalar bit for bit",
+        K::NAME
+    );
+}
+
+#[test]
+fn four_lane_kernels_equal_the_scalar_ones() {
+    check_lanes::<Muller2003>();
+    check_lanes::<CubicSpline>();
+    check_lanes::<WendlandC2>();
+}

@@ -73,3 +73,92 @@ fn counting_sort_is_a_stable_permutation_in_cell_order() {
         );
     }
 }
+
+#[test]
+fn the_vectorised_gather_files_the_same_neighbours_in_the_same_order() {
+    // rows of every length modulo the four lanes, the query itself left out, and a query
+    // point that is not a particle
+    use sphwater::neighbors::{Gathered, SoaPositions};
+    let pts = cloud(4000);
+    for (cell, radius) in [(0.05, 0.05), (0.025, 0.05), (0.04, 0.09)] {
+        let mut grid = CellGrid::new(Vec3::zeros(), Vec3::new(1.0, 0.5, 0.3), cell);
+        let mut perm = Vec::new();
+        grid.sort(&pts, &mut perm);
+        let mut sorted = pts.clone();
+        permute(&perm, &mut sorted, &mut Vec::new());
+        let mut soa = SoaPositions::default();
+        soa.update(&sorted);
+        let mut out = Gathered::default();
+        let (mut pairs, mut queries) = (0, 0);
+        for i in (0..sorted.len()).step_by(7) {
+            for (q, skip) in [
+                (sorted[i], i),
+                (sorted[i] + Vec3::repeat(0.003), usize::MAX),
+            ] {
+                let mut want = Vec::new();
+                grid.for_each_neighbor(&sorted, &q, radius, |j, _, _| {
+                    if j != skip {
+                        want.push(j as u32)
+                    }
+                });
+                grid.gather_neighbors(&soa, &q, radius, skip, &mut out);
+                assert_eq!(&out.j[..out.len], &want[..], "query {i}, cell {cell}");
+                pairs += want.len();
+                queries += 1;
+            }
+        }
+        println!("cell {cell}, radius {radius}: {queries} queries, {pairs} neighbours, all equal");
+    }
+}
+
+#[test]
+fn the_reach_table_never_hides_a_neighbour() {
+    // a hollow box of particles (walls) queried from points inside and beyond it: where
+    // the table says "nothing in reach", a brute-force search must find nothing
+    let wall: Vec<Vec3> = cloud(6000)
+        .into_iter()
+        .enumerate()
+        .map(|(k, p)| {
+            // the six faces of a box 1 × 0.5 × 0.3, 0.02 thick
+            let t = 0.02 * (p.x + 0.1) / 1.2;
+            let (u, v) = (p.y / 0.5, p.z / 0.3);
+            match k % 6 {
+                0 => Vec3::new(t, 0.5 * u, 0.3 * v),
+                1 => Vec3::new(1.0 - t, 0.5 * u, 0.3 * v),
+                2 => Vec3::new(u, t, 0.3 * v),
+                3 => Vec3::new(u, 0.5 - t, 0.3 * v),
+                4 => Vec3::new(u, 0.5 * v, t),
+                _ => Vec3::new(u, 0.5 * v, 0.3 - t),
+            }
+        })
+        .collect();
+    let radius = 0.05;
+    let mut grid = CellGrid::around(&wall, 0.5 * radius);
+    let mut perm = Vec::new();
+    grid.sort(&wall, &mut perm);
+    let mut sorted = wall.clone();
+    permute(&perm, &mut sorted, &mut Vec::new());
+    grid.build_reach(radius);
+    let (mut skipped, mut queried) = (0, 0);
+    for q in cloud(20_000) {
+        let q = Vec3::new(q.x * 1.1 - 0.05, q.y * 1.2 - 0.05, q.z * 1.3 - 0.05);
+        if grid.may_reach(&q, radius) {
+            queried += 1;
+        } else {
+            skipped += 1;
+            let found = brute_force_neighbors(&sorted, &q, radius);
+            assert!(
+                found.is_empty(),
+                "{q:?}: the table hid {} neighbours",
+                found.len()
+            );
+        }
+        // a larger radius than the table's is always queried
+        assert!(grid.may_reach(&q, 1.5 * radius));
+    }
+    println!("{skipped} queries spared, {queried} made; none of the spared had a neighbour");
+    assert!(skipped > 1_000, "the table should spare the far queries");
+    // a re-sort drops the table
+    grid.sort(&sorted, &mut perm);
+    assert!(grid.may_reach(&Vec3::repeat(10.0), radius));
+}

@@ -23,7 +23,7 @@ pub use cubic_spline_monaghan1992::CubicSpline;
 pub use muller2003::Muller2003;
 pub use wendland_c2_dehnen2012::WendlandC2;
 
-use crate::math::{Real, Vec3};
+use crate::math::{Lanes, Real, Vec3};
 use crate::registry::Family;
 
 /// A family of SPH kernel functions with a common support radius.
@@ -58,6 +58,18 @@ pub trait KernelSet: Copy + Send + Sync + 'static {
     }
     /// Derivative dW/dr of the value kernel (for gradient checks and colour-field normals).
     fn dw_dr(&self, r: Real) -> Real;
+    /// [`KernelSet::w`] of four squared distances at once, lane for lane the same value
+    /// (a kernel overrides it with vector arithmetic; this default goes lane by lane).
+    #[inline(always)]
+    fn w_lanes(&self, r2: Lanes) -> Lanes {
+        Lanes::from(r2.to_array().map(|r2| self.w(r2)))
+    }
+    /// [`KernelSet::grad_scale`] of four pairs at once, lane for lane the same value.
+    #[inline(always)]
+    fn grad_scale_lanes(&self, r: Lanes, inv_r: Lanes) -> Lanes {
+        let (r, inv_r) = (r.to_array(), inv_r.to_array());
+        Lanes::from([0, 1, 2, 3].map(|q| self.grad_scale(r[q], inv_r[q])))
+    }
 }
 
 /// The `kernel` family of `system/sphDict`: one line per kernel set.

@@ -4,7 +4,7 @@
 //! `45/(π h⁶)(h − r)` is positive everywhere, for the viscosity force (eq. 14).
 
 use super::KernelSet;
-use crate::math::{Real, Vec3, PI};
+use crate::math::{Lanes, Real, Vec3, PI};
 use crate::registry::{Entry, Method};
 
 /// Registry entry: `kernel { type muller2003; }`.
@@ -58,6 +58,22 @@ impl KernelSet for Muller2003 {
         }
         let d = self.h2 - r2;
         self.poly6 * d * d * d
+    }
+
+    /// [`KernelSet::w`] in four lanes: the same products, the support test as a blend.
+    #[inline(always)]
+    fn w_lanes(&self, r2: Lanes) -> Lanes {
+        let h2 = Lanes::splat(self.h2);
+        let d = h2 - r2;
+        wide::CmpGe::cmp_ge(r2, h2).blend(Lanes::ZERO, Lanes::splat(self.poly6) * d * d * d)
+    }
+
+    /// [`KernelSet::grad_scale`] in four lanes (`max` of a non-NaN difference and 0 is the
+    /// scalar `max`).
+    #[inline(always)]
+    fn grad_scale_lanes(&self, r: Lanes, inv_r: Lanes) -> Lanes {
+        let d = (Lanes::splat(self.h) - r).fast_max(Lanes::ZERO);
+        Lanes::splat(-3.0 * self.spiky) * d * d * inv_r
     }
 
     /// Spiky gradient, from eq. (21): `−45/(π h⁶) (h − r)² r̂`.

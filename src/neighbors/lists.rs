@@ -56,6 +56,26 @@ impl ChunkLists {
         }
         self.far.push(j as u32);
     }
+    /// Appends the neighbours `js` to the list of the current particle, `i` (as many
+    /// [`ChunkLists::push`]es, with the range test once for the whole list).
+    #[inline]
+    pub fn extend(&mut self, i: usize, js: &[u32]) {
+        if !self.wide {
+            let (lo, hi) = js
+                .iter()
+                .fold((u32::MAX, 0), |(lo, hi), &j| (lo.min(j), hi.max(j)));
+            let fits = js.is_empty()
+                || (lo as isize - i as isize >= i16::MIN as isize
+                    && hi as isize - i as isize <= i16::MAX as isize);
+            if fits {
+                let i = i as i32;
+                self.near.extend(js.iter().map(|&j| (j as i32 - i) as i16));
+                return;
+            }
+            self.widen();
+        }
+        self.far.extend_from_slice(js);
+    }
     /// Converts the chunk to absolute indices (cold: a neighbour beyond ±32 767).
     #[cold]
     #[inline(never)]
@@ -122,6 +142,19 @@ impl ChunkLists {
             f(n, j);
         }
     }
+    /// Writes the chunk's `l`-th particle's neighbours (sorted indices, in list order) to
+    /// `out` (cleared first): for loops that take the neighbours a block at a time.
+    #[inline(always)]
+    pub fn decode(&self, l: usize, out: &mut Vec<u32>) {
+        out.clear();
+        let r = self.range(l);
+        if self.wide {
+            out.extend_from_slice(&self.far[r]);
+        } else {
+            let i = (self.first + l) as i32;
+            out.extend(self.near[r].iter().map(|&d| (i + d as i32) as u32));
+        }
+    }
     /// Calls `f(j, data[e])` for the chunk's `l`-th particle's neighbours `j`, `e` the entry:
     /// `data` holds one value per entry of the chunk (pair data), read without bounds checks.
     #[inline(always)]
@@ -170,6 +203,11 @@ impl NeighborLists {
     #[inline(always)]
     pub fn for_each(&self, i: usize, f: impl FnMut(usize, usize)) {
         self.chunks[i / self.chunk].for_each(i % self.chunk, f)
+    }
+    /// Writes the neighbours of particle `i` to `out` (see [`ChunkLists::decode`]).
+    #[inline(always)]
+    pub fn decode(&self, i: usize, out: &mut Vec<u32>) {
+        self.chunks[i / self.chunk].decode(i % self.chunk, out)
     }
     /// Number of neighbours of particle `i`.
     #[inline(always)]

@@ -36,7 +36,8 @@
 pub mod lists;
 pub use lists::NeighborLists;
 
-use crate::math::{Real, Vec3};
+use crate::math::{Lanes, Real, Vec3, LANES};
+use wide::CmpLt;
 
 /// A dense window may hold up to this many cells per particle (4 bytes each). The shipped
 /// cases need at most ≈ 10 over their whole domain (cell = h/2 = Δx), so they always run dense.
@@ -75,6 +76,10 @@ pub struct CellGrid {
     occ_start: Vec<u32>,
     /// Sparse: (lattice index, original particle index) pairs (sort scratch).
     keyed: Vec<(u64, u32)>,
+    /// Dense window: bit `c` is clear when no query of radius `reach_radius` from a point
+    /// filed in cell `c` can find a particle (see [`CellGrid::build_reach`]); empty: not built.
+    reach: Vec<u64>,
+    reach_radius: Real,
 }
 
 impl CellGrid {
@@ -101,6 +106,8 @@ impl CellGrid {
             occupied: Vec::new(),
             occ_start: Vec::new(),
             keyed: Vec::new(),
+            reach: Vec::new(),
+            reach_radius: 0.0,
         }
     }
 
@@ -168,6 +175,7 @@ impl CellGrid {
     /// `perm[k]` is the old index of the particle that goes to position `k`; permute every
     /// particle attribute with it (see [`crate::particles::permute`]) before querying.
     pub fn sort(&mut self, positions: &[Vec3], perm: &mut Vec<u32>) {
+        self.reach = Vec::new();
         let n = positions.len();
         // the window: the particles' lattice cells (coord is monotonic, so the cells of the
         // bounding box's corners bound them), padded by one cell where the lattice allows
@@ -331,6 +339,57 @@ impl CellGrid {
             .product()
     }
 
+    /// Tabulates, for the current particles (dense layout only), which cells a query of
+    /// `radius` can find particles from: a cell is marked when a non-empty cell lies within
+    /// `⌈radius/cell⌉ + 1` cells of it along every axis (the query's cells lie within
+    /// `⌈radius/cell⌉` of its own, the one more covers rounding). For a static set queried
+    /// from many points far from it (the boundary samples, from every fluid particle), the
+    /// test spares the query's rows. Cleared by [`CellGrid::sort`].
+    pub fn build_reach(&mut self, radius: Real) {
+        self.reach = Vec::new();
+        if self.sparse {
+            return;
+        }
+        let d = (radius / self.cell).ceil() as usize + 1;
+        let [nx, ny, nz] = self.win_dims;
+        let mut a: Vec<bool> = (0..nx * ny * nz)
+            .map(|c| self.cell_start[c + 1] > self.cell_start[c])
+            .collect();
+        // a separable dilation: along x, then y, then z
+        for (stride, len) in [(1, nx), (nx, ny), (nx * ny, nz)] {
+            let mut b = vec![false; a.len()];
+            for (c, &occupied) in a.iter().enumerate() {
+                if occupied {
+                    let k = (c / stride) % len;
+                    let lo = k.saturating_sub(d);
+                    let hi = (k + d).min(len - 1);
+                    let base = c - k * stride;
+                    for m in lo..=hi {
+                        b[base + m * stride] = true;
+                    }
+                }
+            }
+            a = b;
+        }
+        let mut bits = vec![0u64; a.len().div_ceil(64)];
+        for (c, _) in a.iter().enumerate().filter(|(_, &r)| r) {
+            bits[c / 64] |= 1 << (c % 64);
+        }
+        self.reach = bits;
+        self.reach_radius = radius;
+    }
+
+    /// `false` only when a query of `radius` at `x` is sure to find no particle (a table from
+    /// [`CellGrid::build_reach`] for at least this radius says so); `true` otherwise.
+    #[inline(always)]
+    pub fn may_reach(&self, x: &Vec3, radius: Real) -> bool {
+        if self.reach.is_empty() || radius > self.reach_radius {
+            return true;
+        }
+        let c = self.window_index(x);
+        self.reach[c / 64] >> (c % 64) & 1 == 1
+    }
+
     /// Calls `f(j, x − x_j, |x − x_j|²)` for every sorted particle `j` with `|x − x_j| < radius`.
     #[inline(always)]
     pub fn for_each_neighbor(
@@ -355,11 +414,134 @@ impl CellGrid {
         });
     }
 
+    /// Files every sorted particle `j ≠ skip` with `|x − x_j| < radius` into `out.j[..out.len]`,
+    /// in the order of [`CellGrid::for_each_neighbor`]; `soa` holds the sorted positions.
+    ///
+    /// The candidates of each row are tested four at a time ([`Lanes`]) and filed branch-free:
+    /// every block stores its accepted lanes' indices packed to the front (`COMPRESS`) and
+    /// the count advances by their number (about a third of the candidates are neighbours, so
+    /// a branch per candidate mispredicts often). Each row's slices are bounds-checked once.
+    #[inline(always)]
+    pub fn gather_neighbors(
+        &self,
+        soa: &SoaPositions,
+        x: &Vec3,
+        radius: Real,
+        skip: usize,
+        out: &mut Gathered,
+    ) {
+        let r2 = Lanes::splat(radius * radius);
+        let (px, py, pz) = (Lanes::splat(x.x), Lanes::splat(x.y), Lanes::splat(x.z));
+        let mut n = 0;
+        self.for_each_slice(x, radius, |range| {
+            let (a, b) = (range.start, range.end);
+            {
+                let blocks = (b - a).div_ceil(LANES);
+                let span = a..a + blocks * LANES;
+                if out.j.len() < n + span.len() {
+                    out.j
+                        .resize((n + span.len()).max(2 * out.j.len()).max(64), 0);
+                }
+                let (xs, ys, zs) = (&soa.x[span.clone()], &soa.y[span.clone()], &soa.z[span]);
+                // the lanes past the row's end in its last block
+                let last = blocks - 1;
+                let last_mask = (1u32 << (b - a - last * LANES)) - 1;
+                let skip_at = skip.wrapping_sub(a);
+                let blocks_xyz = xs
+                    .chunks_exact(LANES)
+                    .zip(ys.chunks_exact(LANES))
+                    .zip(zs.chunks_exact(LANES));
+                for (t, ((cx, cy), cz)) in blocks_xyz.enumerate() {
+                    let ex = px - Lanes::from(<[Real; LANES]>::try_from(cx).unwrap_or_default());
+                    let ey = py - Lanes::from(<[Real; LANES]>::try_from(cy).unwrap_or_default());
+                    let ez = pz - Lanes::from(<[Real; LANES]>::try_from(cz).unwrap_or_default());
+                    let e2 = ex * ex + ey * ey + ez * ez;
+                    let mut m = e2.cmp_lt(r2).move_mask() as u32;
+                    m &= if t == last {
+                        last_mask
+                    } else {
+                        (1 << LANES) - 1
+                    };
+                    // the query itself
+                    let s = skip_at.wrapping_sub(t * LANES);
+                    if s < LANES {
+                        m &= !(1 << s);
+                    }
+                    let (lanes, count) = COMPRESS[m as usize];
+                    let packed = U32Lanes::splat((a + t * LANES) as u32) + U32Lanes::from(lanes);
+                    out.j[n..n + LANES].copy_from_slice(&packed.to_array());
+                    n += count as usize;
+                }
+            }
+        });
+        out.len = n;
+    }
+
     /// Memory held by the grid \[bytes\].
     pub fn memory_bytes(&self) -> usize {
         (self.cell_start.capacity() + self.cell_of.capacity() + self.occ_start.capacity()) * 4
+            + self.reach.capacity() * 8
             + self.occupied.capacity() * 8
             + self.keyed.capacity() * std::mem::size_of::<(u64, u32)>()
+    }
+}
+
+/// The neighbours of one query (see [`CellGrid::gather_neighbors`]): `j[..len]`; the array is
+/// longer (scratch for the candidates).
+#[derive(Debug, Clone, Default)]
+pub struct Gathered {
+    /// Number of neighbours.
+    pub len: usize,
+    /// Sorted neighbour indices.
+    pub j: Vec<u32>,
+}
+
+/// Four `u32` lanes (the packed neighbour indices).
+type U32Lanes = wide::u32x4;
+
+/// For each 4-bit mask of accepted lanes: the accepted lanes' numbers packed to the front
+/// (the rest 0), and how many there are.
+const COMPRESS: [([u32; LANES], u8); 16] = {
+    let mut t = [([0u32; LANES], 0u8); 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut q = 0;
+        while q < LANES {
+            if m & (1 << q) != 0 {
+                t[m].0[t[m].1 as usize] = q as u32;
+                t[m].1 += 1;
+            }
+            q += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+/// The sorted positions one array per component, padded by [`LANES`] entries so that a
+/// block of lanes may start at any particle (for [`CellGrid::gather_neighbors`]).
+#[derive(Debug, Clone, Default)]
+pub struct SoaPositions {
+    x: Vec<Real>,
+    y: Vec<Real>,
+    z: Vec<Real>,
+}
+
+impl SoaPositions {
+    /// Copies `positions` (after each sort).
+    pub fn update(&mut self, positions: &[Vec3]) {
+        for (a, dst) in [&mut self.x, &mut self.y, &mut self.z]
+            .into_iter()
+            .enumerate()
+        {
+            dst.clear();
+            dst.extend(positions.iter().map(|p| p[a]));
+            dst.extend([0.0; LANES]);
+        }
+    }
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        (self.x.capacity() + self.y.capacity() + self.z.capacity()) * 4
     }
 }
 

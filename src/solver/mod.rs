@@ -25,8 +25,8 @@ pub mod time_step;
 pub mod viscosity;
 
 use crate::kernel::{KernelChoice, KernelSet};
-use crate::math::{Real, Vec3};
-use crate::neighbors::{CellGrid, NeighborLists};
+use crate::math::{to_lanes, Lanes, Real, Vec3, LANES};
+use crate::neighbors::{CellGrid, Gathered, NeighborLists, SoaPositions};
 use crate::particles::{ParticleSet, PermuteScratch};
 use boundary::friction::Friction;
 use boundary::particles_akinci2012::BoundaryParticles;
@@ -44,6 +44,7 @@ use surface_tension::muller2003::ColourSums;
 use surface_tension::SurfaceTension;
 use time_step::StepLimits;
 use viscosity::Viscosity;
+use wide::CmpGt;
 
 /// Quantities of the rest of a case that the methods' derived defaults use, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +108,7 @@ pub struct SolidLoad {
 /// Grid cell size as a fraction of the support radius. Half-size cells make a query visit
 /// 25 rows of ≈5 cells (≈125 candidates at h = 2Δx) instead of 9 rows of 3 cells (≈216): the
 /// distance checks, not the kernel evaluations, dominate the neighbour loops.
-const CELL_FRACTION: Real = 0.5;
+pub(crate) const CELL_FRACTION: Real = 0.5;
 
 /// The numerical set-up of a run, in working precision.
 #[derive(Debug, Clone)]
@@ -298,6 +299,8 @@ pub struct Sph<K: KernelSet> {
     ps: ParticleSet,
     acc: Vec<Vec3>,
     grid: CellGrid,
+    /// The sorted positions by component (the continuity pass's candidate test).
+    soa: SoaPositions,
     perm: Vec<u32>,
     scratch: PermuteScratch,
     wall_weight: Option<WallWeight>,
@@ -384,6 +387,7 @@ impl<K: KernelSet> Sph<K> {
             acc: vec![Vec3::zeros(); particles.len()],
             ps: particles,
             grid,
+            soa: SoaPositions::default(),
             perm: Vec::new(),
             scratch: PermuteScratch::default(),
             wall_weight,
@@ -556,6 +560,7 @@ impl<K: KernelSet> Sph<K> {
         let rho0_over_c2 = st.rho0 / (st.sound_speed * st.sound_speed);
         let bnd = self.bnd.as_ref();
         let (x, v, rho) = (&self.ps.x, &self.ps.v, &self.ps.rho);
+        let soa = &self.soa;
         let n = x.len();
         self.drho.resize(n, 0.0);
         self.nl.prepare(n, CHUNK);
@@ -572,35 +577,47 @@ impl<K: KernelSet> Sph<K> {
             .for_each(|(c, (out, (nl, bl)))| {
                 nl.clear(c * CHUNK);
                 bl.clear(c * CHUNK);
+                let mut nb = Gathered::default();
                 for l in 0..out.len() {
                     let i = c * CHUNK + l;
                     let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
-                    let (mut div, mut diff) = (0.0 as Real, 0.0 as Real);
-                    grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
-                        if j == i {
-                            return;
-                        }
-                        nl.push(i, j);
-                        if r2 <= 1e-24 {
-                            return;
-                        }
-                        let inv_r = 1.0 / r2.sqrt();
-                        let gs = k.grad_scale(r2 * inv_r, inv_r);
-                        div += (vi - v[j]).dot(&xij) * gs;
+                    grid.gather_neighbors(soa, &xi, h, i, &mut nb);
+                    let nn = nb.len;
+                    nl.extend(i, &nb.j[..nn]);
+                    // the neighbours' fields, then the pair terms lane by lane (vectorised),
+                    // then the sums in neighbour order (the same sums as one pair at a time)
+                    // the pair terms four neighbours at a time, summed in neighbour order (the
+                    // same sums as one pair at a time)
+                    let (mut div_l, mut diff_l) = (Lanes::ZERO, Lanes::ZERO);
+                    let (vix, viy, viz) =
+                        (Lanes::splat(vi.x), Lanes::splat(vi.y), Lanes::splat(vi.z));
+                    for block in nb.j[..nn].chunks(LANES) {
+                        let [ex, ey, ez, wx, wy, wz, rj, _] =
+                            to_lanes(gather_block(block, &xi, x, v, rho, None));
+                        // as the grid's candidate test computes it
+                        let r2 = ex * ex + ey * ey + ez * ez;
+                        let inv_r = Lanes::ONE / r2.sqrt();
+                        let gs = k.grad_scale_lanes(r2 * inv_r, inv_r);
+                        let d = ((vix - wx) * ex + (viy - wy) * ey + (viz - wz) * ez) * gs;
                         let psi = if hydro {
-                            density_diffusion::fourtakas2019::psi(
+                            density_diffusion::fourtakas2019::psi_lanes(
                                 rhoi,
-                                rho[j],
+                                rj,
                                 &g,
-                                &xij,
+                                [ex, ey, ez],
                                 rho0_over_c2,
                             )
                         } else {
-                            density_diffusion::molteni_colagrossi2009::psi(rhoi, rho[j])
+                            density_diffusion::molteni_colagrossi2009::psi_lanes(rhoi, rj)
                         };
                         // (x_ji·∇W)/r² = −grad_scale
-                        diff -= psi * gs / rho[j];
-                    });
+                        let t = psi * gs / rj;
+                        // coincident particles (and the padding lanes) add nothing
+                        let real = r2.cmp_gt(Lanes::splat(1e-24));
+                        div_l += real.blend(d, Lanes::ZERO);
+                        diff_l += real.blend(t, Lanes::ZERO);
+                    }
+                    let (div, diff) = (div_l.reduce_add(), -diff_l.reduce_add());
                     nl.end_particle();
                     let mut bdiv: Real = 0.0;
                     if let Some(b) = bnd {
@@ -767,6 +784,7 @@ impl<K: KernelSet> Sph<K> {
                 };
                 let pair_cache = if EXPLICIT == 1 { None } else { pair_cache };
                 let needs_r = visc_kind == 1 || st_kind == 1;
+                let mut js = Vec::new();
                 for l in 0..out.len() {
                     let i = c * CHUNK + l;
                     let (xi, vi, rhoi, pi) = (x[i], v[i], rho[i], p[i]);
@@ -776,7 +794,19 @@ impl<K: KernelSet> Sph<K> {
                     let mut coh = Vec3::zeros();
                     let mut colour = ColourSums::default();
                     let cached = pair_cache.map(|w| (w.pair_factors(nl, i), w.codec));
+                    // the shipped set-up four neighbours at a time (vectorised), the others one
+                    // pair at a time
+                    let lanes = VISC == 2 && ST == 2 && EXPLICIT == 1;
+                    if lanes {
+                        nl.decode(i, &mut js);
+                        let (a, b, c) =
+                            shipped_pairs(k, &js, x, v, rho, pr2, &xi, &vi, rhoi, pi_rho2, eps_l2);
+                        (a_p, a_v, coh) = (a, b, c);
+                    }
                     nl.for_each(i, |n, j| {
+                        if lanes {
+                            return;
+                        }
                         let xij = xi - x[j];
                         let r2 = xij.norm_squared();
                         if r2 <= 1e-24 {
@@ -900,6 +930,106 @@ impl<K: KernelSet> Sph<K> {
     }
 }
 
+/// The fields of up to [`LANES`] neighbours `block` of a particle at `xi`, by row: `x_i − x_j`
+/// (3 rows), `v_j` (3), `ρ_j`, and `extra_j` (or 0). Padding lanes have `x_ij = 0` (so
+/// `r² = 0`, which the pair loops mask) and `ρ_j = 1`.
+#[inline(always)]
+fn gather_block(
+    block: &[u32],
+    xi: &Vec3,
+    x: &[Vec3],
+    v: &[Vec3],
+    rho: &[Real],
+    extra: Option<&[Real]>,
+) -> [[Real; LANES]; 8] {
+    let mut f = [[0.0 as Real; LANES]; 8];
+    f[6] = [1.0; LANES];
+    for (q, &j) in block.iter().enumerate() {
+        let j = j as usize;
+        let (xj, vj) = (x[j], v[j]);
+        f[0][q] = xi.x - xj.x;
+        f[1][q] = xi.y - xj.y;
+        f[2][q] = xi.z - xj.z;
+        f[3][q] = vj.x;
+        f[4][q] = vj.y;
+        f[5][q] = vj.z;
+        f[6][q] = rho[j];
+        if let Some(e) = extra {
+            f[7][q] = e[j];
+        }
+    }
+    f
+}
+
+/// The fluid-pair sums of the force pass for the shipped set-up (Becker & Teschner 2007
+/// symmetric pressure, Monaghan 1992 artificial viscosity, Becker & Teschner 2007 cohesion),
+/// four neighbours at a time: `(Σ ∇W (p_i/ρ_i² + p_j/ρ_j²), Σ ∇W Π-weight, Σ x_ij W)`.
+/// Each lane computes its pair's terms bit for bit as the one-pair-at-a-time code of the other
+/// set-ups does; the sums run per lane (neighbours `q`, `q + 4`, …) and the four lanes are
+/// added at the end, a fixed order for any thread count (not the order of a scalar loop, so
+/// results differ from one by rounding).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn shipped_pairs<K: KernelSet>(
+    k: &K,
+    js: &[u32],
+    x: &[Vec3],
+    v: &[Vec3],
+    rho: &[Real],
+    pr2: &[Real],
+    xi: &Vec3,
+    vi: &Vec3,
+    rhoi: Real,
+    pi_rho2: Real,
+    eps_l2: Real,
+) -> (Vec3, Vec3, Vec3) {
+    let mut acc = [Lanes::ZERO; 9];
+    let (vix, viy, viz) = (Lanes::splat(vi.x), Lanes::splat(vi.y), Lanes::splat(vi.z));
+    for block in js.chunks(LANES) {
+        let [ex, ey, ez, wx, wy, wz, rj, pj] =
+            to_lanes(gather_block(block, xi, x, v, rho, Some(pr2)));
+        let r2 = ex * ex + ey * ey + ez * ez;
+        let inv_r = Lanes::ONE / r2.sqrt();
+        let gs = k.grad_scale_lanes(r2 * inv_r, inv_r);
+        let (gx, gy, gz) = (ex * gs, ey * gs, ez * gs);
+        let s = Lanes::splat(pi_rho2) + pj;
+        let vd = (vix - wx) * ex + (viy - wy) * ey + (viz - wz) * ez;
+        let pw = viscosity::artificial_monaghan1992::pair_weight_lanes(
+            vd,
+            r2,
+            Lanes::splat(rhoi) + rj,
+            eps_l2,
+        );
+        let w = k.w_lanes(r2);
+        // coincident particles (and the padding lanes) add nothing
+        let real = r2.cmp_gt(Lanes::splat(1e-24));
+        let t = [
+            gx * s,
+            gy * s,
+            gz * s,
+            gx * pw,
+            gy * pw,
+            gz * pw,
+            ex * w,
+            ey * w,
+            ez * w,
+        ];
+        for (a, t) in acc.iter_mut().zip(t) {
+            *a += real.blend(t, Lanes::ZERO);
+        }
+    }
+    let mut a = [0.0; 9];
+    for (a, acc) in a.iter_mut().zip(acc) {
+        *a = acc.reduce_add();
+    }
+    let (a_p, a_v, coh) = (
+        Vec3::new(a[0], a[1], a[2]),
+        Vec3::new(a[3], a[4], a[5]),
+        Vec3::new(a[6], a[7], a[8]),
+    );
+    (a_p, a_v, coh)
+}
+
 impl<K: KernelSet> Stepper for Sph<K> {
     fn particles(&self) -> &ParticleSet {
         &self.ps
@@ -916,6 +1046,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
             self.reduce_loads();
             return;
         }
+        self.soa.update(&self.ps.x);
         self.density_and_pressure();
         if let Some(b) = self.bnd.as_mut() {
             let ps = &self.ps;
@@ -923,6 +1054,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
             b.extrapolate_pressure(
                 &self.k,
                 &self.grid,
+                &self.soa,
                 &ps.x,
                 &ps.p,
                 &ps.rho,
@@ -1090,6 +1222,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
             + self.acc.capacity() * 12
             + self.grid.memory_bytes()
             + self.perm.capacity() * 4
+            + self.soa.memory_bytes()
             + self.p_over_rho2.capacity() * 4
             + self.drho.capacity() * 4
             + self.scratch.memory_bytes()

@@ -32,8 +32,8 @@
 
 use super::walls::{Solid, Walls};
 use crate::kernel::KernelSet;
-use crate::math::{Aabb, Real, Vec3};
-use crate::neighbors::{CellGrid, NeighborLists};
+use crate::math::{to_lanes, Aabb, Lanes, Real, Vec3, LANES};
+use crate::neighbors::{CellGrid, Gathered, NeighborLists, SoaPositions};
 use crate::particles::permute;
 use crate::registry::{param, Default::*, Entry, Method, Range};
 use crate::solver::eos::{density_of_pressure, EosCoeffs};
@@ -182,6 +182,8 @@ impl BoundaryParticles {
         let mut grid = CellGrid::around(&x, cell);
         let mut perm = Vec::new();
         grid.sort(&x, &mut perm);
+        // the fluid queries the samples with the support radius, cell / CELL_FRACTION
+        grid.build_reach(cell / crate::solver::CELL_FRACTION);
         permute(&perm, &mut x, &mut Vec::new());
         permute(&perm, &mut psi, &mut Vec::new());
         permute(&perm, &mut owner, &mut Vec::new());
@@ -218,7 +220,7 @@ impl BoundaryParticles {
     /// order.
     #[inline(always)]
     pub fn for_each_neighbor(&self, x: &Vec3, radius: Real, f: impl FnMut(usize, Vec3, Real)) {
-        if !self.x.is_empty() {
+        if !self.x.is_empty() && self.grid.may_reach(x, radius) {
             self.grid.for_each_neighbor(&self.x, x, radius, f);
         }
     }
@@ -235,12 +237,13 @@ impl BoundaryParticles {
     /// for a wall at rest): `p_b = Σ_f (p_f + ρ_f g·(x_b − x_f)) W_bf / Σ_f W_bf`, 0 without
     /// fluid neighbours and clamped at 0 when the equation of state clamps; and `p_b/ρ_b²` with
     /// `ρ_b = EOS⁻¹(p_b)`. Each sample gathers over the cell-sorted fluid in grid order, so the
-    /// result does not depend on the thread count.
+    /// result does not depend on the thread count. `soa` holds the fluid's sorted positions.
     #[allow(clippy::too_many_arguments)]
     pub fn extrapolate_pressure<K: KernelSet>(
         &mut self,
         k: &K,
         fluid: &CellGrid,
+        soa: &SoaPositions,
         x: &[Vec3],
         p: &[Real],
         rho: &[Real],
@@ -249,21 +252,42 @@ impl BoundaryParticles {
     ) {
         let h = k.support();
         let (xb, active) = (&self.x, &self.active);
+        let (gx, gy, gz) = (Lanes::splat(g.x), Lanes::splat(g.y), Lanes::splat(g.z));
         self.p
             .par_iter_mut()
             .zip(self.p_over_rho2.par_iter_mut())
             .enumerate()
-            .for_each(|(b, (pb, pr2))| {
+            .for_each_init(Gathered::default, |nb, (b, (pb, pr2))| {
                 if !active[b] {
                     (*pb, *pr2) = (0.0, 0.0);
                     return;
                 }
-                let (mut ws, mut ps) = (0.0 as Real, 0.0 as Real);
-                fluid.for_each_neighbor(x, &xb[b], h, |f, xbf, r2| {
-                    let w = k.w(r2);
+                let xb = xb[b];
+                fluid.gather_neighbors(soa, &xb, h, usize::MAX, nb);
+                // four fluid neighbours at a time; a padding lane lies far outside the support
+                let (mut ws, mut ps) = (Lanes::ZERO, Lanes::ZERO);
+                for block in nb.j[..nb.len].chunks(LANES) {
+                    let mut f = [
+                        [1e6 as Real; LANES],
+                        [0.0; LANES],
+                        [0.0; LANES],
+                        [0.0; LANES],
+                        [0.0; LANES],
+                    ];
+                    for (q, &j) in block.iter().enumerate() {
+                        let j = j as usize;
+                        f[0][q] = xb.x - x[j].x;
+                        f[1][q] = xb.y - x[j].y;
+                        f[2][q] = xb.z - x[j].z;
+                        f[3][q] = p[j];
+                        f[4][q] = rho[j];
+                    }
+                    let [ex, ey, ez, pf, rf] = to_lanes(f);
+                    let w = k.w_lanes(ex * ex + ey * ey + ez * ez);
                     ws += w;
-                    ps += (p[f] + rho[f] * g.dot(&xbf)) * w;
-                });
+                    ps += (pf + rf * (gx * ex + gy * ey + gz * ez)) * w;
+                }
+                let (ws, ps) = (ws.reduce_add(), ps.reduce_add());
                 let mut v = if ws > 0.0 { ps / ws } else { 0.0 };
                 if eos.clamp {
                     v = v.max(0.0);

@@ -7,7 +7,7 @@
 //! exact Tait form `ρ0((1 + ρ0 g·x_ji/B)^(1/γ) − 1)` differs by `O((g d/c²)²)`, < 10⁻⁴ of
 //! ρ0 for the default speed of sound). A resting column then keeps its hydrostatic density.
 
-use crate::math::{Real, Vec3};
+use crate::math::{Lanes, Real, Vec3};
 use crate::registry::{param, Default::*, Entry, Method, Range};
 
 /// Registry entry `fourtakas2019`.
@@ -25,4 +25,18 @@ pub(super) const ENTRY: Entry<super::DensityDiffusion, crate::solver::MethodCont
 #[inline(always)]
 pub fn psi(rho_i: Real, rho_j: Real, g: &Vec3, x_ij: &Vec3, rho0_over_c2: Real) -> Real {
     (rho_j - rho_i) + rho0_over_c2 * g.dot(x_ij)
+}
+
+/// [`psi`] of four pairs at once (`x_ij` by component), lane for lane the same value.
+#[inline(always)]
+pub fn psi_lanes(
+    rho_i: Real,
+    rho_j: Lanes,
+    g: &Vec3,
+    x_ij: [Lanes; 3],
+    rho0_over_c2: Real,
+) -> Lanes {
+    let g_x =
+        Lanes::splat(g.x) * x_ij[0] + Lanes::splat(g.y) * x_ij[1] + Lanes::splat(g.z) * x_ij[2];
+    (rho_j - Lanes::splat(rho_i)) + Lanes::splat(rho0_over_c2) * g_x
 }

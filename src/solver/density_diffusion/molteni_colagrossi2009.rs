@@ -5,7 +5,7 @@
 //! hydrostatic density gradient itself, so the pressure near the floor is biased low over time;
 //! [`super::fourtakas2019`] removes that.
 
-use crate::math::Real;
+use crate::math::{Lanes, Real};
 use crate::registry::{param, Default::*, Entry, Method, Range};
 
 /// Registry entry `molteni2009`.
@@ -33,4 +33,10 @@ pub(super) const ENTRY: Entry<super::DensityDiffusion, crate::solver::MethodCont
 #[inline(always)]
 pub fn psi(rho_i: Real, rho_j: Real) -> Real {
     rho_j - rho_i
+}
+
+/// [`psi`] of four pairs at once.
+#[inline(always)]
+pub fn psi_lanes(rho_i: Real, rho_j: Lanes) -> Lanes {
+    rho_j - Lanes::splat(rho_i)
 }

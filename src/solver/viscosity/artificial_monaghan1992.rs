@@ -4,7 +4,7 @@
 //! acceleration `a_i = −Σ_j m_j Π_ij ∇W_ij`. ℓ is the smoothing length (h/2 here).
 //! It damps approaching pairs only, which stabilises weakly compressible SPH.
 
-use crate::math::{Real, Vec3};
+use crate::math::{Lanes, Real, Vec3};
 use crate::registry::{param, Default::*, Entry, Method, Range};
 
 /// Registry entry `artificial`.
@@ -35,4 +35,10 @@ pub fn pair_weight(v_ij: &Vec3, x_ij: &Vec3, r2: Real, rho_sum: Real, eps_l2: Re
     // branch-free: approaching and receding pairs come in about equal numbers, so a branch
     // on the sign mispredicts about every other pair of the force loop
     v_ij.dot(x_ij).min(0.0) / (rho_sum * (r2 + eps_l2))
+}
+
+/// [`pair_weight`] of four pairs at once, from `v_ij·x_ij` (lane for lane the same value).
+#[inline(always)]
+pub fn pair_weight_lanes(v_dot_x: Lanes, r2: Lanes, rho_sum: Lanes, eps_l2: Real) -> Lanes {
+    v_dot_x.fast_min(Lanes::ZERO) / (rho_sum * (r2 + Lanes::splat(eps_l2)))
 }
