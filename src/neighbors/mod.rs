@@ -6,7 +6,8 @@
 //! point visits, for each (y, z) row of cells it touches, one contiguous slice: nine slices for
 //! the classic 27-cell query with cell size = support radius (as in Müller et al. 2003); the solver
 //! uses cells of half the support radius, 25 shorter rows with about 40 % fewer candidates.
-//! No neighbour lists are stored, which keeps memory at a few bytes per particle.
+//! The solver builds neighbour lists from it once per step ([`lists`]); the WCSPH density pass
+//! fills them with [`CellGrid::gather_neighbors`], which tests four candidates at a time.
 //!
 //! The box given to [`CellGrid::new`] (the solver's: the domain) only fixes the *lattice*: the
 //! origin and cell edge that decide which cell a point falls in, and the clamping of points
@@ -435,43 +436,41 @@ impl CellGrid {
         let mut n = 0;
         self.for_each_slice(x, radius, |range| {
             let (a, b) = (range.start, range.end);
-            {
-                let blocks = (b - a).div_ceil(LANES);
-                let span = a..a + blocks * LANES;
-                if out.j.len() < n + span.len() {
-                    out.j
-                        .resize((n + span.len()).max(2 * out.j.len()).max(64), 0);
+            let blocks = (b - a).div_ceil(LANES);
+            let span = a..a + blocks * LANES;
+            if out.j.len() < n + span.len() {
+                out.j
+                    .resize((n + span.len()).max(2 * out.j.len()).max(64), 0);
+            }
+            let (xs, ys, zs) = (&soa.x[span.clone()], &soa.y[span.clone()], &soa.z[span]);
+            // the lanes past the row's end in its last block
+            let last = blocks - 1;
+            let last_mask = (1u32 << (b - a - last * LANES)) - 1;
+            let skip_at = skip.wrapping_sub(a);
+            let blocks_xyz = xs
+                .chunks_exact(LANES)
+                .zip(ys.chunks_exact(LANES))
+                .zip(zs.chunks_exact(LANES));
+            for (t, ((cx, cy), cz)) in blocks_xyz.enumerate() {
+                let ex = px - Lanes::from(<[Real; LANES]>::try_from(cx).unwrap_or_default());
+                let ey = py - Lanes::from(<[Real; LANES]>::try_from(cy).unwrap_or_default());
+                let ez = pz - Lanes::from(<[Real; LANES]>::try_from(cz).unwrap_or_default());
+                let e2 = ex * ex + ey * ey + ez * ez;
+                let mut m = e2.cmp_lt(r2).move_mask() as u32;
+                m &= if t == last {
+                    last_mask
+                } else {
+                    (1 << LANES) - 1
+                };
+                // the query itself
+                let s = skip_at.wrapping_sub(t * LANES);
+                if s < LANES {
+                    m &= !(1 << s);
                 }
-                let (xs, ys, zs) = (&soa.x[span.clone()], &soa.y[span.clone()], &soa.z[span]);
-                // the lanes past the row's end in its last block
-                let last = blocks - 1;
-                let last_mask = (1u32 << (b - a - last * LANES)) - 1;
-                let skip_at = skip.wrapping_sub(a);
-                let blocks_xyz = xs
-                    .chunks_exact(LANES)
-                    .zip(ys.chunks_exact(LANES))
-                    .zip(zs.chunks_exact(LANES));
-                for (t, ((cx, cy), cz)) in blocks_xyz.enumerate() {
-                    let ex = px - Lanes::from(<[Real; LANES]>::try_from(cx).unwrap_or_default());
-                    let ey = py - Lanes::from(<[Real; LANES]>::try_from(cy).unwrap_or_default());
-                    let ez = pz - Lanes::from(<[Real; LANES]>::try_from(cz).unwrap_or_default());
-                    let e2 = ex * ex + ey * ey + ez * ez;
-                    let mut m = e2.cmp_lt(r2).move_mask() as u32;
-                    m &= if t == last {
-                        last_mask
-                    } else {
-                        (1 << LANES) - 1
-                    };
-                    // the query itself
-                    let s = skip_at.wrapping_sub(t * LANES);
-                    if s < LANES {
-                        m &= !(1 << s);
-                    }
-                    let (lanes, count) = COMPRESS[m as usize];
-                    let packed = U32Lanes::splat((a + t * LANES) as u32) + U32Lanes::from(lanes);
-                    out.j[n..n + LANES].copy_from_slice(&packed.to_array());
-                    n += count as usize;
-                }
+                let (lanes, count) = COMPRESS[m as usize];
+                let packed = U32Lanes::splat((a + t * LANES) as u32) + U32Lanes::from(lanes);
+                out.j[n..n + LANES].copy_from_slice(&packed.to_array());
+                n += count as usize;
             }
         });
         out.len = n;
