@@ -584,10 +584,8 @@ impl<K: KernelSet> Sph<K> {
                     grid.gather_neighbors(soa, &xi, h, i, &mut nb);
                     let nn = nb.len;
                     nl.extend(i, &nb.j[..nn]);
-                    // the neighbours' fields, then the pair terms lane by lane (vectorised),
-                    // then the sums in neighbour order (the same sums as one pair at a time)
-                    // the pair terms four neighbours at a time, summed in neighbour order (the
-                    // same sums as one pair at a time)
+                    // the pair terms four neighbours at a time, summed per lane, the lanes
+                    // added at the end (a fixed order for any thread count)
                     let (mut div_l, mut diff_l) = (Lanes::ZERO, Lanes::ZERO);
                     let (vix, viy, viz) =
                         (Lanes::splat(vi.x), Lanes::splat(vi.y), Lanes::splat(vi.z));
@@ -802,55 +800,56 @@ impl<K: KernelSet> Sph<K> {
                         let (a, b, c) =
                             shipped_pairs(k, &js, x, v, rho, pr2, &xi, &vi, rhoi, pi_rho2, eps_l2);
                         (a_p, a_v, coh) = (a, b, c);
-                    }
-                    nl.for_each(i, |n, j| {
-                        if lanes {
-                            return;
-                        }
-                        let xij = xi - x[j];
-                        let r2 = xij.norm_squared();
-                        if r2 <= 1e-24 {
-                            return;
-                        }
-                        // the implicit solver's pair factors m·grad_scale spare the square
-                        // root unless a term needs r itself
-                        let (r, gw) = match cached {
-                            Some((f, codec)) if !needs_r => {
-                                (0.0, xij * (codec.decode(f[n]) * inv_m))
+                    } else {
+                        nl.for_each(i, |n, j| {
+                            let xij = xi - x[j];
+                            let r2 = xij.norm_squared();
+                            if r2 <= 1e-24 {
+                                return;
                             }
-                            _ => {
-                                let inv_r = 1.0 / r2.sqrt();
-                                let r = r2 * inv_r;
-                                (r, xij * k.grad_scale(r, inv_r))
-                            }
-                        };
-                        if explicit_pressure {
-                            a_p += if muller_pressure {
-                                pressure_force::muller2003::pair(pi, p[j], rho[j], gw)
-                            } else {
-                                pressure_force::becker2007::pair(pi_rho2, pr2[j], gw)
+                            // the implicit solver's pair factors m·grad_scale spare the square
+                            // root unless a term needs r itself
+                            let (r, gw) = match cached {
+                                Some((f, codec)) if !needs_r => {
+                                    (0.0, xij * (codec.decode(f[n]) * inv_m))
+                                }
+                                _ => {
+                                    let inv_r = 1.0 / r2.sqrt();
+                                    let r = r2 * inv_r;
+                                    (r, xij * k.grad_scale(r, inv_r))
+                                }
                             };
-                        }
-                        match visc_kind {
-                            1 => a_v += viscosity::muller2003::pair(&vi, &v[j], rho[j], k.lap_w(r)),
-                            2 => {
-                                a_v += gw
-                                    * viscosity::artificial_monaghan1992::pair_weight(
-                                        &(vi - v[j]),
-                                        &xij,
-                                        r2,
-                                        rhoi + rho[j],
-                                        eps_l2,
-                                    )
+                            if explicit_pressure {
+                                a_p += if muller_pressure {
+                                    pressure_force::muller2003::pair(pi, p[j], rho[j], gw)
+                                } else {
+                                    pressure_force::becker2007::pair(pi_rho2, pr2[j], gw)
+                                };
                             }
-                            _ => {}
-                        }
-                        match st_kind {
-                            1 => colour.add(m / rho[j], xij * (k.dw_dr(r) / r), k.lap_value(r)),
-                            2 => coh += surface_tension::becker2007::pair(&xij, k.w(r2)),
-                            _ => {}
-                        }
-                    });
+                            match visc_kind {
+                                1 => {
+                                    a_v +=
+                                        viscosity::muller2003::pair(&vi, &v[j], rho[j], k.lap_w(r))
+                                }
+                                2 => {
+                                    a_v += gw
+                                        * viscosity::artificial_monaghan1992::pair_weight(
+                                            &(vi - v[j]),
+                                            &xij,
+                                            r2,
+                                            rhoi + rho[j],
+                                            eps_l2,
+                                        )
+                                }
+                                _ => {}
+                            }
+                            match st_kind {
+                                1 => colour.add(m / rho[j], xij * (k.dw_dr(r) / r), k.lap_value(r)),
+                                2 => coh += surface_tension::becker2007::pair(&xij, k.w(r2)),
+                                _ => {}
+                            }
+                        });
+                    }
                     if st_kind == 1 {
                         // the colour field includes the particle itself: its Laplacian self term
                         // makes ∇²c vanish inside the fluid (Müller et al. 2003, eq. 15)
@@ -1022,12 +1021,11 @@ fn shipped_pairs<K: KernelSet>(
     for (a, acc) in a.iter_mut().zip(acc) {
         *a = acc.reduce_add();
     }
-    let (a_p, a_v, coh) = (
+    (
         Vec3::new(a[0], a[1], a[2]),
         Vec3::new(a[3], a[4], a[5]),
         Vec3::new(a[6], a[7], a[8]),
-    );
-    (a_p, a_v, coh)
+    )
 }
 
 impl<K: KernelSet> Stepper for Sph<K> {
