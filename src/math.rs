@@ -30,6 +30,26 @@ pub fn to_lanes<const F: usize>(rows: [[Real; LANES]; F]) -> [Lanes; F] {
     out
 }
 
+/// The components of `v` back to back (x, y, z of each vector in turn).
+#[inline(always)]
+pub fn flat(v: &[Vec3]) -> &[Real] {
+    bytemuck::cast_slice(v)
+}
+
+/// Vectors `j[0..4]` of `flat` (as [`flat`] lays them out) as three lane vectors of their x, y
+/// and z: one 16-byte load per vector (its three components and the next one's x) and a 4×4
+/// transpose, instead of twelve single loads. Needs `3 j + 4 ≤ flat.len()`, i.e. no `j` is
+/// the last vector (panics otherwise).
+#[inline(always)]
+pub fn vec3_lanes(flat: &[Real], j: [usize; LANES]) -> [Lanes; 3] {
+    let row = |k: usize| match flat[3 * k..].first_chunk::<LANES>() {
+        Some(c) => Lanes::from(*c),
+        None => panic!("vec3_lanes: the last vector has no fourth float after it"),
+    };
+    let [x, y, z, _] = Lanes::transpose([row(j[0]), row(j[1]), row(j[2]), row(j[3])]);
+    [x, y, z]
+}
+
 /// π in working precision.
 pub const PI: Real = std::f32::consts::PI;
 

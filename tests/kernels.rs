@@ -166,3 +166,30 @@ fn four_lane_kernels_equal_the_scalar_ones() {
     check_lanes::<CubicSpline>();
     check_lanes::<WendlandC2>();
 }
+
+#[test]
+fn transposed_loads_give_each_neighbours_components() {
+    // `vec3_lanes` reads four vectors with one 16-byte load each and a transpose: every lane
+    // must hold exactly its vector's x, y, z, for any four indices but the last vector's
+    use sphwater::math::{flat, vec3_lanes, Vec3};
+    let v: Vec<Vec3> = (0..50)
+        .map(|k| Vec3::new(k as f32 + 0.25, -(k as f32) * 1.5, 1e-3 * k as f32))
+        .collect();
+    let mut checked = 0;
+    for a in 0..48 {
+        let j = [a, 48 - a, (a * 7) % 49, (a * 13 + 5) % 49];
+        let [x, y, z] = vec3_lanes(flat(&v), j);
+        for q in 0..4 {
+            assert_eq!(
+                [x.to_array()[q], y.to_array()[q], z.to_array()[q]],
+                [v[j[q]].x, v[j[q]].y, v[j[q]].z],
+                "indices {j:?}, lane {q}"
+            );
+            checked += 1;
+        }
+    }
+    // the last vector has no fourth float after it: refused, not read past the end
+    let last = std::panic::catch_unwind(|| vec3_lanes(flat(&v), [0, 1, 2, 49]));
+    assert!(last.is_err(), "the last vector must be refused");
+    println!("{checked} lanes equal their vectors' components; the last vector refused");
+}

@@ -78,16 +78,32 @@ fn counting_sort_is_a_stable_permutation_in_cell_order() {
 fn the_vectorised_gather_files_the_same_neighbours_in_the_same_order() {
     // rows of every length modulo the four lanes, the query itself left out, and a query
     // point that is not a particle
+    // (and, in the last two, a clump whose rows hold over 64 candidates, the sparse layout)
     use sphwater::neighbors::{Gathered, SoaPositions};
-    let pts = cloud(4000);
-    for (cell, radius) in [(0.05, 0.05), (0.025, 0.05), (0.04, 0.09)] {
+    let mut clumped = cloud(4000);
+    clumped.extend(
+        cloud(1500)
+            .iter()
+            .map(|p| Vec3::new(0.4, 0.2, 0.1) + p * 0.03),
+    );
+    for (pts, cell, radius, sparse) in [
+        (cloud(4000), 0.05, 0.05, false),
+        (cloud(4000), 0.025, 0.05, false),
+        (cloud(4000), 0.04, 0.09, false),
+        (clumped.clone(), 0.025, 0.05, false),
+        (clumped, 0.025, 0.05, true),
+    ] {
         let mut grid = CellGrid::new(Vec3::zeros(), Vec3::new(1.0, 0.5, 0.3), cell);
+        if sparse {
+            grid = grid.with_dense_budget(0, 0);
+        }
         let mut perm = Vec::new();
         grid.sort(&pts, &mut perm);
         let mut sorted = pts.clone();
         permute(&perm, &mut sorted, &mut Vec::new());
         let mut soa = SoaPositions::default();
         soa.update(&sorted);
+        assert_eq!(grid.is_sparse(), sparse);
         let mut out = Gathered::default();
         let (mut pairs, mut queries) = (0, 0);
         for i in (0..sorted.len()).step_by(7) {
@@ -102,12 +118,20 @@ fn the_vectorised_gather_files_the_same_neighbours_in_the_same_order() {
                     }
                 });
                 grid.gather_neighbors(&soa, &q, radius, skip, &mut out);
-                assert_eq!(&out.j[..out.len], &want[..], "query {i}, cell {cell}");
+                assert_eq!(
+                    &out.j[..out.len],
+                    &want[..],
+                    "query {i}, cell {cell}, sparse {sparse}"
+                );
                 pairs += want.len();
                 queries += 1;
             }
         }
-        println!("cell {cell}, radius {radius}: {queries} queries, {pairs} neighbours, all equal");
+        println!(
+            "cell {cell}, radius {radius}, {} particles, sparse {sparse}: {queries} queries, \
+             {pairs} neighbours, all equal",
+            sorted.len()
+        );
     }
 }
 

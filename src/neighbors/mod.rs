@@ -146,7 +146,7 @@ impl CellGrid {
         // clamp first: points outside the box are filed in the border cells; for a
         // non-negative value the truncating cast is the floor (and avoids a libm call)
         let c = ((x - self.origin[axis]) * self.inv_cell).max(0.0);
-        (c as usize).min(self.dims[axis] - 1)
+        (c.min(MAX_DIM as Real) as u32 as usize).min(self.dims[axis] - 1)
     }
 
     /// Window cell coordinate: the lattice coordinate clamped into the dense window. The
@@ -156,7 +156,10 @@ impl CellGrid {
     fn wcoord(&self, x: Real, axis: usize) -> usize {
         // the window lies inside the lattice, so its clamp includes the lattice's
         let c = ((x - self.origin[axis]) * self.inv_cell).max(0.0);
-        (c as usize).clamp(self.win_lo[axis], self.win_hi[axis]) - self.win_lo[axis]
+        // through u32 (exact below MAX_DIM): a float-to-u64 cast costs three times the
+        // instructions, and a query computes six of these
+        let c = c.min(MAX_DIM as Real) as u32 as usize;
+        c.clamp(self.win_lo[axis], self.win_hi[axis]) - self.win_lo[axis]
     }
 
     /// Linear lattice index of the cell holding `x` (x fastest). The sort orders particles by
@@ -415,6 +418,55 @@ impl CellGrid {
         });
     }
 
+    /// The window cells `[x0, x1, y0, y1, z0, z1]` of the cube of half-width `radius` around
+    /// `x`.
+    #[inline(always)]
+    fn query_box(&self, x: &Vec3, radius: Real) -> [usize; 6] {
+        [
+            self.wcoord(x.x - radius, 0),
+            self.wcoord(x.x + radius, 0),
+            self.wcoord(x.y - radius, 1),
+            self.wcoord(x.y + radius, 1),
+            self.wcoord(x.z - radius, 2),
+            self.wcoord(x.z + radius, 2),
+        ]
+    }
+
+    /// The particle ranges of [`CellGrid::for_each_slice`]'s rows for the cells `q` (of
+    /// [`CellGrid::query_box`]), in its order, empty rows included, into `rows` (at least
+    /// `(y1 − y0 + 1)(z1 − z0 + 1)` long); returns the number of particles they hold.
+    #[inline(always)]
+    fn row_ranges(&self, q: [usize; 6], rows: &mut [(u32, u32)]) -> usize {
+        let [x0, x1, y0, y1, z0, z1] = q;
+        let [nx, ny, _] = self.win_dims;
+        let mut total = 0;
+        let mut k = 0;
+        if self.sparse {
+            let mut from = 0;
+            for iz in z0..=z1 {
+                for iy in y0..=y1 {
+                    let row = nx * (iy + ny * iz);
+                    let (a, b) = self.sparse_row((row + x0) as u64, (row + x1) as u64, &mut from);
+                    rows[k] = (a as u32, b as u32);
+                    k += 1;
+                    total += b - a;
+                }
+            }
+        } else {
+            for iz in z0..=z1 {
+                let plane = &self.cell_start[nx * ny * iz..];
+                for iy in y0..=y1 {
+                    let row = &plane[nx * iy..];
+                    let (a, b) = (row[x0], row[x1 + 1]);
+                    rows[k] = (a, b);
+                    k += 1;
+                    total += (b - a) as usize;
+                }
+            }
+        }
+        total
+    }
+
     /// Files every sorted particle `j ≠ skip` with `|x − x_j| < radius` into `out.j[..out.len]`,
     /// in the order of [`CellGrid::for_each_neighbor`]; `soa` holds the sorted positions.
     ///
@@ -431,48 +483,83 @@ impl CellGrid {
         skip: usize,
         out: &mut Gathered,
     ) {
+        // first the rows' particle ranges, then their candidates: the row walk's bookkeeping
+        // (layout, bounds, the output's size) stays out of the candidate loop, which then
+        // keeps its values in registers
+        let q = self.query_box(x, radius);
+        out.rows
+            .resize((q[3] - q[2] + 1) * (q[5] - q[4] + 1), (0, 0));
+        let total = self.row_ranges(q, &mut out.rows);
+        if out.j.len() < total + LANES {
+            out.j
+                .resize((total + LANES).max(2 * out.j.len()).max(64), 0);
+        }
         let r2 = Lanes::splat(radius * radius);
         let (px, py, pz) = (Lanes::splat(x.x), Lanes::splat(x.y), Lanes::splat(x.z));
+        let (sx, sy, sz) = (soa.x.as_ptr(), soa.y.as_ptr(), soa.z.as_ptr());
+        let padded = soa.x.len().min(soa.y.len()).min(soa.z.len());
+        // a row's blocks read up to LANES − 1 lanes past its end: the padding
+        let sorted = if self.sparse {
+            self.occ_start.last()
+        } else {
+            self.cell_start.last()
+        };
+        let sorted = sorted.map_or(0, |&n| n as usize);
+        assert!(
+            sorted + LANES <= padded + 1,
+            "SoaPositions shorter than the grid's particles"
+        );
+        let dst = out.j.as_mut_ptr();
         let mut n = 0;
-        self.for_each_slice(x, radius, |range| {
-            let (a, b) = (range.start, range.end);
-            let blocks = (b - a).div_ceil(LANES);
-            let span = a..a + blocks * LANES;
-            if out.j.len() < n + span.len() {
-                out.j
-                    .resize((n + span.len()).max(2 * out.j.len()).max(64), 0);
-            }
-            let (xs, ys, zs) = (&soa.x[span.clone()], &soa.y[span.clone()], &soa.z[span]);
-            // the lanes past the row's end in its last block
-            let last = blocks - 1;
-            let last_mask = (1u32 << (b - a - last * LANES)) - 1;
-            let skip_at = skip.wrapping_sub(a);
-            let blocks_xyz = xs
-                .chunks_exact(LANES)
-                .zip(ys.chunks_exact(LANES))
-                .zip(zs.chunks_exact(LANES));
-            for (t, ((cx, cy), cz)) in blocks_xyz.enumerate() {
-                let ex = px - Lanes::from(<[Real; LANES]>::try_from(cx).unwrap_or_default());
-                let ey = py - Lanes::from(<[Real; LANES]>::try_from(cy).unwrap_or_default());
-                let ez = pz - Lanes::from(<[Real; LANES]>::try_from(cz).unwrap_or_default());
-                let e2 = ex * ex + ey * ey + ez * ez;
-                let mut m = e2.cmp_lt(r2).move_mask() as u32;
-                m &= if t == last {
-                    last_mask
-                } else {
-                    (1 << LANES) - 1
-                };
-                // the query itself
-                let s = skip_at.wrapping_sub(t * LANES);
-                if s < LANES {
-                    m &= !(1 << s);
+        for &(a, b) in &out.rows {
+            let (a, b) = (a as usize, b as usize);
+            let len = b - a;
+            if len > 64 {
+                // a row of a dense clump
+                let r2 = radius * radius;
+                for j in (a..b).filter(|&j| j != skip) {
+                    let (dx, dy, dz) = (x.x - soa.x[j], x.y - soa.y[j], x.z - soa.z[j]);
+                    // the lanes' operations, so the same candidates pass
+                    if dx * dx + dy * dy + dz * dz < r2 {
+                        out.j[n] = j as u32;
+                        n += 1;
+                    }
                 }
-                let (lanes, count) = COMPRESS[m as usize];
-                let packed = U32Lanes::splat((a + t * LANES) as u32) + U32Lanes::from(lanes);
-                out.j[n..n + LANES].copy_from_slice(&packed.to_array());
-                n += count as usize;
+                continue;
             }
-        });
+            // the candidates to file, one bit each: the row's, less the query itself
+            let mut keep = u64::MAX.checked_shr((64 - len) as u32).unwrap_or(0);
+            let s = skip.wrapping_sub(a);
+            if s < len {
+                keep &= !(1 << s);
+            }
+            let mut t = 0;
+            while t < len {
+                // SAFETY: a + t + LANES ≤ b − 1 + LANES ≤ sorted − 1 + LANES ≤ padded
+                // (asserted above: every row's particles are sorted ones); and
+                // n + LANES ≤ total + LANES ≤ out.j.len() (resized above; n counts filed
+                // candidates, at most `total`)
+                let (cx, cy, cz, slot) = unsafe {
+                    (
+                        sx.add(a + t).cast::<[Real; LANES]>().read_unaligned(),
+                        sy.add(a + t).cast::<[Real; LANES]>().read_unaligned(),
+                        sz.add(a + t).cast::<[Real; LANES]>().read_unaligned(),
+                        dst.add(n).cast::<[u32; LANES]>(),
+                    )
+                };
+                let ex = px - Lanes::from(cx);
+                let ey = py - Lanes::from(cy);
+                let ez = pz - Lanes::from(cz);
+                let e2 = ex * ex + ey * ey + ez * ez;
+                let m = e2.cmp_lt(r2).move_mask() as u64 & (keep >> t) & 0xf;
+                let (lanes, count) = COMPRESS[m as usize];
+                let packed = U32Lanes::splat((a + t) as u32) + U32Lanes::from(lanes);
+                // SAFETY: see above
+                unsafe { slot.write_unaligned(packed.to_array()) };
+                n += count as usize;
+                t += LANES;
+            }
+        }
         out.len = n;
     }
 
@@ -493,6 +580,8 @@ pub struct Gathered {
     pub len: usize,
     /// Sorted neighbour indices.
     pub j: Vec<u32>,
+    /// The query's rows of cells (scratch).
+    rows: Vec<(u32, u32)>,
 }
 
 /// Four `u32` lanes (the packed neighbour indices).

@@ -25,7 +25,7 @@ pub mod time_step;
 pub mod viscosity;
 
 use crate::kernel::{KernelChoice, KernelSet};
-use crate::math::{to_lanes, Lanes, Real, Vec3, LANES};
+use crate::math::{flat, to_lanes, vec3_lanes, Lanes, Real, Vec3, LANES};
 use crate::neighbors::{CellGrid, Gathered, NeighborLists, SoaPositions};
 use crate::particles::{ParticleSet, PermuteScratch};
 use boundary::friction::Friction;
@@ -591,7 +591,7 @@ impl<K: KernelSet> Sph<K> {
                         (Lanes::splat(vi.x), Lanes::splat(vi.y), Lanes::splat(vi.z));
                     for block in nb.j[..nn].chunks(LANES) {
                         let [ex, ey, ez, wx, wy, wz, rj, _] =
-                            to_lanes(gather_block(block, &xi, x, v, rho, None));
+                            gather_block(block, &xi, x, v, rho, None);
                         // as the grid's candidate test computes it
                         let r2 = ex * ex + ey * ey + ez * ez;
                         let inv_r = Lanes::ONE / r2.sqrt();
@@ -929,9 +929,12 @@ impl<K: KernelSet> Sph<K> {
     }
 }
 
-/// The fields of up to [`LANES`] neighbours `block` of a particle at `xi`, by row: `x_i − x_j`
-/// (3 rows), `v_j` (3), `ρ_j`, and `extra_j` (or 0). Padding lanes have `x_ij = 0` (so
-/// `r² = 0`, which the pair loops mask) and `ρ_j = 1`.
+/// The fields of up to [`LANES`] neighbours `block` of a particle at `xi`, as lanes: `x_i − x_j`
+/// (3), `v_j` (3), `ρ_j`, and `extra_j` (or 0). Padding lanes have `x_ij = 0` (so `r² = 0`,
+/// which the pair loops mask) and `ρ_j = 1`. A full block loads each neighbour's position and
+/// velocity with one 16-byte load and transposes them ([`vec3_lanes`]): filling the lanes one
+/// float at a time through memory cost the force pass ~15 % of its time (the vector loads
+/// waited on four scalar stores each).
 #[inline(always)]
 fn gather_block(
     block: &[u32],
@@ -940,7 +943,26 @@ fn gather_block(
     v: &[Vec3],
     rho: &[Real],
     extra: Option<&[Real]>,
-) -> [[Real; LANES]; 8] {
+) -> [Lanes; 8] {
+    if let [j0, j1, j2, j3] = *block {
+        let j = [j0 as usize, j1 as usize, j2 as usize, j3 as usize];
+        if j0.max(j1).max(j2).max(j3) as usize + 1 < x.len() {
+            // a full block, none the last particle: transposed loads (`vec3_lanes`)
+            let [xx, xy, xz] = vec3_lanes(flat(x), j);
+            let [vx, vy, vz] = vec3_lanes(flat(v), j);
+            let at = |a: &[Real]| Lanes::from([a[j[0]], a[j[1]], a[j[2]], a[j[3]]]);
+            return [
+                Lanes::splat(xi.x) - xx,
+                Lanes::splat(xi.y) - xy,
+                Lanes::splat(xi.z) - xz,
+                vx,
+                vy,
+                vz,
+                at(rho),
+                extra.map_or(Lanes::ZERO, at),
+            ];
+        }
+    }
     let mut f = [[0.0 as Real; LANES]; 8];
     f[6] = [1.0; LANES];
     for (q, &j) in block.iter().enumerate() {
@@ -957,7 +979,7 @@ fn gather_block(
             f[7][q] = e[j];
         }
     }
-    f
+    to_lanes(f)
 }
 
 /// The fluid-pair sums of the force pass for the shipped set-up (Becker & Teschner 2007
@@ -985,8 +1007,7 @@ fn shipped_pairs<K: KernelSet>(
     let mut acc = [Lanes::ZERO; 9];
     let (vix, viy, viz) = (Lanes::splat(vi.x), Lanes::splat(vi.y), Lanes::splat(vi.z));
     for block in js.chunks(LANES) {
-        let [ex, ey, ez, wx, wy, wz, rj, pj] =
-            to_lanes(gather_block(block, xi, x, v, rho, Some(pr2)));
+        let [ex, ey, ez, wx, wy, wz, rj, pj] = gather_block(block, xi, x, v, rho, Some(pr2));
         let r2 = ex * ex + ey * ey + ez * ez;
         let inv_r = Lanes::ONE / r2.sqrt();
         let gs = k.grad_scale_lanes(r2 * inv_r, inv_r);
