@@ -4,10 +4,11 @@
 //! order never depends on the thread count); the particle arrays are then permuted into that
 //! order, which makes each run of cells along x one contiguous slice of memory. A query for a
 //! point visits, for each (y, z) row of cells it touches, one contiguous slice: nine slices for
-//! the classic 27-cell query with cell size = support radius (as in Müller et al. 2003); the solver
-//! uses cells of half the support radius, 25 shorter rows with about 40 % fewer candidates.
-//! The solver builds neighbour lists from it once per step ([`lists`]); the WCSPH density pass
-//! fills them with [`CellGrid::gather_neighbors`], which tests four candidates at a time.
+//! the classic 27-cell query with cell size = support radius (as in Müller et al. 2003), which
+//! the solver uses; cells of half the support radius give 25 shorter rows with about 40 % fewer
+//! candidates, the better choice where candidates are tested one at a time. The solver builds
+//! neighbour lists from it once per step ([`lists`]) with [`CellGrid::gather_neighbors`], which
+//! first collects a query's rows, then tests their candidates four at a time.
 //!
 //! The box given to [`CellGrid::new`] (the solver's: the domain) only fixes the *lattice*: the
 //! origin and cell edge that decide which cell a point falls in, and the clamping of points
@@ -533,6 +534,7 @@ impl CellGrid {
             if s < len {
                 keep &= !(1 << s);
             }
+            let mut at = U32Lanes::splat(a as u32);
             let mut t = 0;
             while t < len {
                 // SAFETY: a + t + LANES ≤ b − 1 + LANES ≤ sorted − 1 + LANES ≤ padded
@@ -551,12 +553,14 @@ impl CellGrid {
                 let ey = py - Lanes::from(cy);
                 let ez = pz - Lanes::from(cz);
                 let e2 = ex * ex + ey * ey + ez * ez;
-                let m = e2.cmp_lt(r2).move_mask() as u64 & (keep >> t) & 0xf;
-                let (lanes, count) = COMPRESS[m as usize];
-                let packed = U32Lanes::splat((a + t) as u32) + U32Lanes::from(lanes);
+                let m = (e2.cmp_lt(r2).move_mask() as u64 & keep & 0xf) as usize;
+                keep >>= LANES;
+                let packed = at + U32Lanes::from(COMPRESS[m]);
                 // SAFETY: see above
                 unsafe { slot.write_unaligned(packed.to_array()) };
-                n += count as usize;
+                // the number of accepted lanes: the mask's bit count, from a nibble table
+                n += (POPCOUNT4 >> (4 * m)) as usize & 0xf;
+                at += U32Lanes::splat(LANES as u32);
                 t += LANES;
             }
         }
@@ -588,19 +592,30 @@ pub struct Gathered {
 type U32Lanes = wide::u32x4;
 
 /// For each 4-bit mask of accepted lanes: the accepted lanes' numbers packed to the front
-/// (the rest 0), and how many there are.
-const COMPRESS: [([u32; LANES], u8); 16] = {
-    let mut t = [([0u32; LANES], 0u8); 16];
+/// (the rest 0).
+const COMPRESS: [[u32; LANES]; 16] = {
+    let mut t = [[0u32; LANES]; 16];
     let mut m = 0;
     while m < 16 {
-        let mut q = 0;
+        let (mut q, mut k) = (0, 0);
         while q < LANES {
             if m & (1 << q) != 0 {
-                t[m].0[t[m].1 as usize] = q as u32;
-                t[m].1 += 1;
+                t[m][k] = q as u32;
+                k += 1;
             }
             q += 1;
         }
+        m += 1;
+    }
+    t
+};
+
+/// Nibble `m` holds the number of bits set in `m` (0 ≤ m < 16): a bit count without the
+/// `popcnt` instruction, which the x86-64 baseline lacks.
+const POPCOUNT4: u64 = {
+    let (mut t, mut m) = (0u64, 0);
+    while m < 16 {
+        t |= ((m as u64).count_ones() as u64) << (4 * m);
         m += 1;
     }
     t
@@ -631,6 +646,14 @@ impl SoaPositions {
     pub fn memory_bytes(&self) -> usize {
         (self.x.capacity() + self.y.capacity() + self.z.capacity()) * 4
     }
+}
+
+/// `x − q` and its squared length, with the candidate tests' operations (so a pair the scan
+/// accepted has the `r²` it was accepted with).
+#[inline(always)]
+pub fn separation(x: &Vec3, q: &Vec3) -> (Vec3, Real) {
+    let (dx, dy, dz) = (x.x - q.x, x.y - q.y, x.z - q.z);
+    (Vec3::new(dx, dy, dz), dx * dx + dy * dy + dz * dz)
 }
 
 /// Axis-aligned bounding box of a point set (`(0,0,0)` twice for an empty set).

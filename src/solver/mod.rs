@@ -26,7 +26,7 @@ pub mod viscosity;
 
 use crate::kernel::{KernelChoice, KernelSet};
 use crate::math::{flat, to_lanes, vec3_lanes, Lanes, Real, Vec3, LANES};
-use crate::neighbors::{CellGrid, Gathered, NeighborLists, SoaPositions};
+use crate::neighbors::{separation, CellGrid, Gathered, NeighborLists, SoaPositions};
 use crate::particles::{ParticleSet, PermuteScratch};
 use boundary::friction::Friction;
 use boundary::particles_akinci2012::BoundaryParticles;
@@ -105,10 +105,13 @@ pub struct SolidLoad {
     pub viscous_moment: [f64; 3],
 }
 
-/// Grid cell size as a fraction of the support radius. Half-size cells make a query visit
-/// 25 rows of ≈5 cells (≈125 candidates at h = 2Δx) instead of 9 rows of 3 cells (≈216): the
-/// distance checks, not the kernel evaluations, dominate the neighbour loops.
-pub(crate) const CELL_FRACTION: Real = 0.5;
+/// The cell size, as a fraction of the support radius, of the grids whose candidates are
+/// tested four at a time ([`CellGrid::gather_neighbors`]): the WCSPH fluid grid and the
+/// boundary samples' grid. There a row of cells costs about as much as two blocks of four
+/// candidates (instruction counts, docs/performance.md 2026-12-22), so the classic 27-cell
+/// query (9 rows of ≈24 candidates at h = 2Δx) beats half-size cells (25 rows of ≈5): −11 %
+/// instructions per WCSPH step.
+pub(crate) const SCAN_CELL_FRACTION: Real = 1.0;
 
 /// The numerical set-up of a run, in working precision.
 #[derive(Debug, Clone)]
@@ -299,7 +302,7 @@ pub struct Sph<K: KernelSet> {
     ps: ParticleSet,
     acc: Vec<Vec3>,
     grid: CellGrid,
-    /// The sorted positions by component (the continuity pass's candidate test).
+    /// The sorted positions by component (the vector scan's candidate tests).
     soa: SoaPositions,
     perm: Vec<u32>,
     scratch: PermuteScratch,
@@ -358,7 +361,7 @@ impl<K: KernelSet> Sph<K> {
         let grid = CellGrid::new(
             setup.walls.domain.min - pad,
             setup.walls.domain.max + pad,
-            h * CELL_FRACTION,
+            h * SCAN_CELL_FRACTION,
         );
         let k = K::new(h);
         let wall_weight = match setup.boundary {
@@ -374,7 +377,7 @@ impl<K: KernelSet> Sph<K> {
                 setup.spacing,
                 layers,
                 setup.mass,
-                h * CELL_FRACTION,
+                h,
             )),
             _ => None,
         };
@@ -408,6 +411,7 @@ impl<K: KernelSet> Sph<K> {
         dfsph_bender2017::density_and_factors(
             &self.k,
             &self.grid,
+            &self.soa,
             self.bnd.as_ref(),
             st.mass,
             st.rho0,
@@ -577,7 +581,7 @@ impl<K: KernelSet> Sph<K> {
             .for_each(|(c, (out, (nl, bl)))| {
                 nl.clear(c * CHUNK);
                 bl.clear(c * CHUNK);
-                let mut nb = Gathered::default();
+                let (mut nb, mut nbb) = (Gathered::default(), Gathered::default());
                 for l in 0..out.len() {
                     let i = c * CHUNK + l;
                     let (xi, vi, rhoi) = (x[i], v[i], rho[i]);
@@ -619,14 +623,18 @@ impl<K: KernelSet> Sph<K> {
                     nl.end_particle();
                     let mut bdiv: Real = 0.0;
                     if let Some(b) = bnd {
-                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
-                            bl.push(i, j);
+                        b.gather(&xi, h, &mut nbb);
+                        let nn = nbb.len;
+                        bl.extend(i, &nbb.j[..nn]);
+                        for &j in &nbb.j[..nn] {
+                            let (xib, r2) = separation(&xi, &b.x[j as usize]);
                             if r2 <= 1e-24 {
-                                return;
+                                continue;
                             }
                             let inv_r = 1.0 / r2.sqrt();
-                            bdiv += b.psi[j] * vi.dot(&xib) * k.grad_scale(r2 * inv_r, inv_r);
-                        });
+                            bdiv +=
+                                b.psi[j as usize] * vi.dot(&xib) * k.grad_scale(r2 * inv_r, inv_r);
+                        }
                     }
                     bl.end_particle();
                     out[l] = m * div + bdiv + diff_coef * diff;
@@ -1058,6 +1066,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.grid.sort(&self.ps.x, &mut self.perm);
         self.ps.permute(&self.perm, &mut self.scratch);
         self.acc.resize(self.ps.len(), Vec3::zeros());
+        self.soa.update(&self.ps.x);
         if self.setup.pressure_solver.implicit() {
             // (no wall-pressure extrapolation: the solves carry the wall pressure)
             self.density_and_factors();
@@ -1065,7 +1074,6 @@ impl<K: KernelSet> Stepper for Sph<K> {
             self.reduce_loads();
             return;
         }
-        self.soa.update(&self.ps.x);
         self.density_and_pressure();
         if let Some(b) = self.bnd.as_mut() {
             let ps = &self.ps;

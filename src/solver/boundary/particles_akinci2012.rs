@@ -88,20 +88,22 @@ pub struct BoundaryParticles {
     active: Vec<bool>,
     n_solids: usize,
     grid: CellGrid,
+    /// The positions by component, for [`CellGrid::gather_neighbors`].
+    soa: SoaPositions,
 }
 
 impl BoundaryParticles {
     /// Samples the walls of `domain` and the `obstacles` (boxes or closed surfaces) on the fluid
     /// lattice of spacing `dx`,
-    /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass). `cell` is
-    /// the neighbour-grid cell size.
+    /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass). `support`
+    /// is the radius the fluid queries the samples with (the kernel's support).
     pub fn sample_boxes(
         domain: &Aabb,
         obstacles: &[Solid],
         dx: Real,
         layers: usize,
         psi: Real,
-        cell: Real,
+        support: Real,
     ) -> Self {
         let l = layers as i64;
         let n: [i64; 3] =
@@ -172,24 +174,29 @@ impl BoundaryParticles {
             }
         }
         let psi = vec![psi; x.len()];
-        let mut b = Self::new(x, psi, owner, cell);
+        let mut b = Self::new(x, psi, owner, support);
         b.n_solids = b.n_solids.max(1 + obstacles.len());
         b
     }
 
-    /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid of `cell`.
-    pub fn new(mut x: Vec<Vec3>, mut psi: Vec<Real>, mut owner: Vec<u16>, cell: Real) -> Self {
-        let mut grid = CellGrid::around(&x, cell);
+    /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid for queries
+    /// of radius `support`. The fluid queries them with the vector scan
+    /// ([`BoundaryParticles::gather`]), so the grid's cells are those of the WCSPH fluid grid
+    /// (`solver::SCAN_CELL_FRACTION` of the support).
+    pub fn new(mut x: Vec<Vec3>, mut psi: Vec<Real>, mut owner: Vec<u16>, support: Real) -> Self {
+        let mut grid = CellGrid::around(&x, support * crate::solver::SCAN_CELL_FRACTION);
         let mut perm = Vec::new();
         grid.sort(&x, &mut perm);
-        // the fluid queries the samples with the support radius, cell / CELL_FRACTION
-        grid.build_reach(cell / crate::solver::CELL_FRACTION);
+        grid.build_reach(support);
         permute(&perm, &mut x, &mut Vec::new());
         permute(&perm, &mut psi, &mut Vec::new());
         permute(&perm, &mut owner, &mut Vec::new());
         let n = x.len();
         let n_solids = owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
+        let mut soa = SoaPositions::default();
+        soa.update(&x);
         Self {
+            soa,
             x,
             psi,
             owner,
@@ -222,6 +229,18 @@ impl BoundaryParticles {
     pub fn for_each_neighbor(&self, x: &Vec3, radius: Real, f: impl FnMut(usize, Vec3, Real)) {
         if !self.x.is_empty() && self.grid.may_reach(x, radius) {
             self.grid.for_each_neighbor(&self.x, x, radius, f);
+        }
+    }
+
+    /// Files the samples within `radius` of `x` into `out`, in the order of
+    /// [`BoundaryParticles::for_each_neighbor`] (four candidates at a time).
+    #[inline(always)]
+    pub fn gather(&self, x: &Vec3, radius: Real, out: &mut Gathered) {
+        if !self.x.is_empty() && self.grid.may_reach(x, radius) {
+            self.grid
+                .gather_neighbors(&self.soa, x, radius, usize::MAX, out);
+        } else {
+            out.len = 0;
         }
     }
 
@@ -306,6 +325,7 @@ impl BoundaryParticles {
             + (self.p.capacity() + self.p_over_rho2.capacity()) * 4
             + self.active.capacity()
             + self.grid.memory_bytes()
+            + self.soa.memory_bytes()
     }
 }
 
@@ -354,7 +374,7 @@ mod tests {
             min: Vec3::new(0.1, 0.0, 0.0),
             max: Vec3::new(0.12, 0.04, 0.2),
         };
-        let b = BoundaryParticles::sample_boxes(&domain, &[Solid::Box(step)], dx, 2, m, dx);
+        let b = BoundaryParticles::sample_boxes(&domain, &[Solid::Box(step)], dx, 2, m, 2.0 * dx);
         let fluid: Vec<Vec3> = (0..20)
             .flat_map(|k| (0..20).flat_map(move |j| (0..20).map(move |i| (i, j, k))))
             .map(|(i, j, kk)| Vec3::new(i as f32 + 0.5, j as f32 + 0.5, kk as f32 + 0.5) * dx)
