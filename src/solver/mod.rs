@@ -106,8 +106,14 @@ pub struct SolidLoad {
 }
 
 /// The cell size, as a fraction of the support radius, of the grids whose candidates are
-/// tested four at a time ([`CellGrid::gather_neighbors`]): the WCSPH fluid grid and the
-/// boundary samples' grid. There a row of cells costs about as much as two blocks of four
+/// tested one at a time (DFSPH's passes, [`CellGrid::for_each_neighbor`]). Half-size cells make
+/// a query visit 25 rows of ≈5 cells (≈125 candidates at h = 2Δx) instead of 9 rows of 3 cells
+/// (≈216): there the distance checks, not the kernel evaluations, dominate the neighbour loops.
+pub(crate) const CELL_FRACTION: Real = 0.5;
+
+/// The cell size, as a fraction of the support radius, of the grids whose candidates are
+/// tested four at a time ([`CellGrid::gather_neighbors`]): WCSPH's fluid grid and boundary
+/// samples' grid. There a row of cells costs about as much as two blocks of four
 /// candidates (instruction counts, docs/performance.md 2026-12-22), so the classic 27-cell
 /// query (9 rows of ≈24 candidates at h = 2Δx) beats half-size cells (25 rows of ≈5): −11 %
 /// instructions per WCSPH step.
@@ -358,10 +364,17 @@ impl<K: KernelSet> Sph<K> {
             particles.kappa_v.clear();
         }
         let pad = Vec3::repeat(h);
+        // the vector scan (WCSPH) wants cells of the support, the one-pair-at-a-time loops
+        // (DFSPH) half-size cells
+        let cell = h * if setup.pressure_solver.implicit() {
+            CELL_FRACTION
+        } else {
+            SCAN_CELL_FRACTION
+        };
         let grid = CellGrid::new(
             setup.walls.domain.min - pad,
             setup.walls.domain.max + pad,
-            h * SCAN_CELL_FRACTION,
+            cell,
         );
         let k = K::new(h);
         let wall_weight = match setup.boundary {
@@ -377,6 +390,7 @@ impl<K: KernelSet> Sph<K> {
                 setup.spacing,
                 layers,
                 setup.mass,
+                cell,
                 h,
             )),
             _ => None,
@@ -411,7 +425,6 @@ impl<K: KernelSet> Sph<K> {
         dfsph_bender2017::density_and_factors(
             &self.k,
             &self.grid,
-            &self.soa,
             self.bnd.as_ref(),
             st.mass,
             st.rho0,
@@ -1066,7 +1079,6 @@ impl<K: KernelSet> Stepper for Sph<K> {
         self.grid.sort(&self.ps.x, &mut self.perm);
         self.ps.permute(&self.perm, &mut self.scratch);
         self.acc.resize(self.ps.len(), Vec3::zeros());
-        self.soa.update(&self.ps.x);
         if self.setup.pressure_solver.implicit() {
             // (no wall-pressure extrapolation: the solves carry the wall pressure)
             self.density_and_factors();
@@ -1074,6 +1086,7 @@ impl<K: KernelSet> Stepper for Sph<K> {
             self.reduce_loads();
             return;
         }
+        self.soa.update(&self.ps.x);
         self.density_and_pressure();
         if let Some(b) = self.bnd.as_mut() {
             let ps = &self.ps;

@@ -95,14 +95,15 @@ pub struct BoundaryParticles {
 impl BoundaryParticles {
     /// Samples the walls of `domain` and the `obstacles` (boxes or closed surfaces) on the fluid
     /// lattice of spacing `dx`,
-    /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass). `support`
-    /// is the radius the fluid queries the samples with (the kernel's support).
+    /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass), in a grid
+    /// of cells `cell` for queries of radius `support` (the kernel's).
     pub fn sample_boxes(
         domain: &Aabb,
         obstacles: &[Solid],
         dx: Real,
         layers: usize,
         psi: Real,
+        cell: Real,
         support: Real,
     ) -> Self {
         let l = layers as i64;
@@ -174,17 +175,21 @@ impl BoundaryParticles {
             }
         }
         let psi = vec![psi; x.len()];
-        let mut b = Self::new(x, psi, owner, support);
+        let mut b = Self::new(x, psi, owner, cell, support);
         b.n_solids = b.n_solids.max(1 + obstacles.len());
         b
     }
 
-    /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid for queries
-    /// of radius `support`. The fluid queries them with the vector scan
-    /// ([`BoundaryParticles::gather`]), so the grid's cells are those of the WCSPH fluid grid
-    /// (`solver::SCAN_CELL_FRACTION` of the support).
-    pub fn new(mut x: Vec<Vec3>, mut psi: Vec<Real>, mut owner: Vec<u16>, support: Real) -> Self {
-        let mut grid = CellGrid::around(&x, support * crate::solver::SCAN_CELL_FRACTION);
+    /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid of cells
+    /// `cell` for queries of radius `support`.
+    pub fn new(
+        mut x: Vec<Vec3>,
+        mut psi: Vec<Real>,
+        mut owner: Vec<u16>,
+        cell: Real,
+        support: Real,
+    ) -> Self {
+        let mut grid = CellGrid::around(&x, cell);
         let mut perm = Vec::new();
         grid.sort(&x, &mut perm);
         grid.build_reach(support);
@@ -374,7 +379,8 @@ mod tests {
             min: Vec3::new(0.1, 0.0, 0.0),
             max: Vec3::new(0.12, 0.04, 0.2),
         };
-        let b = BoundaryParticles::sample_boxes(&domain, &[Solid::Box(step)], dx, 2, m, 2.0 * dx);
+        let b =
+            BoundaryParticles::sample_boxes(&domain, &[Solid::Box(step)], dx, 2, m, dx, 2.0 * dx);
         let fluid: Vec<Vec3> = (0..20)
             .flat_map(|k| (0..20).flat_map(move |j| (0..20).map(move |i| (i, j, k))))
             .map(|(i, j, kk)| Vec3::new(i as f32 + 0.5, j as f32 + 0.5, kk as f32 + 0.5) * dx)

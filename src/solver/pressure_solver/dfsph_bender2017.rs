@@ -70,7 +70,7 @@
 use super::{PressureSolver, SolverStats};
 use crate::kernel::KernelSet;
 use crate::math::{Real, Vec3};
-use crate::neighbors::{separation, CellGrid, Gathered, NeighborLists, SoaPositions};
+use crate::neighbors::{CellGrid, NeighborLists};
 use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
 use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
 use crate::solver::{MethodContext, CHUNK};
@@ -224,7 +224,6 @@ impl Work {
 pub fn density_and_factors<K: KernelSet>(
     k: &K,
     grid: &CellGrid,
-    soa: &SoaPositions,
     bnd: Option<&BoundaryParticles>,
     m: Real,
     rho0: Real,
@@ -264,25 +263,19 @@ pub fn density_and_factors<K: KernelSet>(
             nl.clear(c * CHUNK);
             bl.clear(c * CHUNK);
             pgs.clear();
-            let (mut nb, mut nbb) = (Gathered::default(), Gathered::default());
             for l in 0..rho.len() {
                 let i = c * CHUNK + l;
                 let xi = x[i];
                 let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
-                // the neighbours by the grid's vector scan (the particle itself included, for
-                // its own W(0)), then the terms one pair at a time in their order
-                grid.gather_neighbors(soa, &xi, h, usize::MAX, &mut nb);
-                for &j in &nb.j[..nb.len] {
-                    let j = j as usize;
-                    let (xij, r2) = separation(&xi, &x[j]);
+                grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
                     s += k.w(r2);
                     if j == i {
-                        continue;
+                        return;
                     }
                     nl.push(i, j);
                     if r2 <= 1e-24 {
                         pgs.push(0);
-                        continue;
+                        return;
                     }
                     let inv_r = 1.0 / r2.sqrt();
                     let code = codec.encode(m * k.grad_scale(r2 * inv_r, inv_r));
@@ -292,23 +285,20 @@ pub fn density_and_factors<K: KernelSet>(
                     let gw = xij * mg;
                     g += gw;
                     g2 += gw.norm_squared();
-                }
+                });
                 nl.end_particle();
                 let mut r = m * s;
                 let mut gb = Vec3::zeros();
                 if let Some(b) = bnd {
-                    b.gather(&xi, h, &mut nbb);
-                    for &j in &nbb.j[..nbb.len] {
-                        let j = j as usize;
-                        let (xib, r2) = separation(&xi, &b.x[j]);
+                    b.for_each_neighbor(&xi, h, |j, xib, r2| {
                         r += b.psi[j] * k.w(r2);
                         bl.push(i, j);
                         if r2 <= 1e-24 {
-                            continue;
+                            return;
                         }
                         let inv_r = 1.0 / r2.sqrt();
                         gb += xib * (b.psi[j] * k.grad_scale(r2 * inv_r, inv_r));
-                    }
+                    });
                 }
                 bl.end_particle();
                 // the pressure acts on the walls with the mirrored κ_b = κ_i: twice the boundary
