@@ -5,10 +5,11 @@
 //! order, which makes each run of cells along x one contiguous slice of memory. A query for a
 //! point visits, for each (y, z) row of cells it touches, one contiguous slice: nine slices for
 //! the classic 27-cell query with cell size = support radius (as in Müller et al. 2003), which
-//! the solver uses; cells of half the support radius give 25 shorter rows with about 40 % fewer
-//! candidates, the better choice where candidates are tested one at a time. The solver builds
-//! neighbour lists from it once per step ([`lists`]) with [`CellGrid::gather_neighbors`], which
-//! first collects a query's rows, then tests their candidates four at a time.
+//! WCSPH uses; cells of half the support radius give 25 shorter rows with about 40 % fewer
+//! candidates, the better choice where candidates are tested one at a time (DFSPH). The solver
+//! builds neighbour lists from it once per step ([`lists`]); WCSPH fills them with
+//! [`CellGrid::gather_neighbors`], which first collects a query's rows, then tests their
+//! candidates four at a time.
 //!
 //! The box given to [`CellGrid::new`] (the solver's: the domain) only fixes the *lattice*: the
 //! origin and cell edge that decide which cell a point falls in, and the clamping of points

@@ -392,7 +392,14 @@ impl<K: KernelSet> Sph<K> {
                 setup.mass,
                 cell,
                 h,
-            )),
+            ))
+            .map(|mut b| {
+                if !setup.pressure_solver.implicit() {
+                    // the continuity pass queries the samples with the vector scan
+                    b.enable_gather();
+                }
+                b
+            }),
             _ => None,
         };
         Self {

@@ -198,10 +198,8 @@ impl BoundaryParticles {
         permute(&perm, &mut owner, &mut Vec::new());
         let n = x.len();
         let n_solids = owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
-        let mut soa = SoaPositions::default();
-        soa.update(&x);
         Self {
-            soa,
+            soa: SoaPositions::default(),
             x,
             psi,
             owner,
@@ -237,8 +235,15 @@ impl BoundaryParticles {
         }
     }
 
+    /// Keeps the positions by component too (12 B per sample), for
+    /// [`BoundaryParticles::gather`].
+    pub fn enable_gather(&mut self) {
+        self.soa.update(&self.x);
+    }
+
     /// Files the samples within `radius` of `x` into `out`, in the order of
-    /// [`BoundaryParticles::for_each_neighbor`] (four candidates at a time).
+    /// [`BoundaryParticles::for_each_neighbor`] (four candidates at a time). Needs
+    /// [`BoundaryParticles::enable_gather`] first (panics otherwise).
     #[inline(always)]
     pub fn gather(&self, x: &Vec3, radius: Real, out: &mut Gathered) {
         if !self.x.is_empty() && self.grid.may_reach(x, radius) {
