@@ -511,7 +511,6 @@ impl CellGrid {
             sorted + LANES <= padded + 1,
             "SoaPositions shorter than the grid's particles"
         );
-        let dst = out.j.as_mut_ptr();
         let mut n = 0;
         for &(a, b) in &out.rows {
             let (a, b) = (a as usize, b as usize);
@@ -535,6 +534,8 @@ impl CellGrid {
             if s < len {
                 keep &= !(1 << s);
             }
+            // (taken per row, after any safe write to `out.j` above, so the pointer is fresh)
+            let dst = out.j.as_mut_ptr();
             let mut at = U32Lanes::splat(a as u32);
             let mut t = 0;
             while t < len {
