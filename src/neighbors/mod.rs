@@ -293,12 +293,7 @@ impl CellGrid {
     ) {
         // one loop and one call of `f` for both layouts: with two, the caller's closure was no
         // longer inlined and the solver's neighbour loops ran 10 % more instructions
-        let x0 = self.wcoord(x.x - radius, 0);
-        let x1 = self.wcoord(x.x + radius, 0);
-        let y0 = self.wcoord(x.y - radius, 1);
-        let y1 = self.wcoord(x.y + radius, 1);
-        let z0 = self.wcoord(x.z - radius, 2);
-        let z1 = self.wcoord(x.z + radius, 2);
+        let [x0, x1, y0, y1, z0, z1] = self.query_box(x, radius);
         let [nx, ny, _] = self.win_dims;
         // sparse: the rows come in ascending lattice order, so each search starts where the
         // last one ended
@@ -519,9 +514,9 @@ impl CellGrid {
                 // a row of a dense clump
                 let r2 = radius * radius;
                 for j in (a..b).filter(|&j| j != skip) {
-                    let (dx, dy, dz) = (x.x - soa.x[j], x.y - soa.y[j], x.z - soa.z[j]);
                     // the lanes' operations, so the same candidates pass
-                    if dx * dx + dy * dy + dz * dz < r2 {
+                    let (_, d2) = separation(x, &Vec3::new(soa.x[j], soa.y[j], soa.z[j]));
+                    if d2 < r2 {
                         out.j[n] = j as u32;
                         n += 1;
                     }

@@ -366,7 +366,8 @@ impl<K: KernelSet> Sph<K> {
         let pad = Vec3::repeat(h);
         // the vector scan (WCSPH) wants cells of the support, the one-pair-at-a-time loops
         // (DFSPH) half-size cells
-        let cell = h * if setup.pressure_solver.implicit() {
+        let implicit = setup.pressure_solver.implicit();
+        let cell = h * if implicit {
             CELL_FRACTION
         } else {
             SCAN_CELL_FRACTION
@@ -383,7 +384,7 @@ impl<K: KernelSet> Sph<K> {
             } => Some(WallWeight::new(&k, setup.mass, setup.spacing)),
             _ => None,
         };
-        let bnd = match setup.boundary {
+        let mut bnd = match setup.boundary {
             Boundary::Particles { layers } => Some(BoundaryParticles::sample_boxes(
                 &setup.walls.domain,
                 &setup.walls.obstacles,
@@ -392,16 +393,13 @@ impl<K: KernelSet> Sph<K> {
                 setup.mass,
                 cell,
                 h,
-            ))
-            .map(|mut b| {
-                if !setup.pressure_solver.implicit() {
-                    // the continuity pass queries the samples with the vector scan
-                    b.enable_gather();
-                }
-                b
-            }),
+            )),
             _ => None,
         };
+        if let Some(b) = bnd.as_mut().filter(|_| !implicit) {
+            // WCSPH's continuity pass queries the samples with the vector scan
+            b.enable_gather();
+        }
         Self {
             k,
             setup,
