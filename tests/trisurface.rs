@@ -42,17 +42,28 @@ fn mesh_column_seeds_the_box_lattice_and_the_cylinder_stays_dry() {
     assert!(
         (cyl.signed_volume() / (std::f64::consts::PI * 0.03f64.powi(2) * 0.12) - 1.0).abs() < 0.01
     );
-    // boundary samples of the cylinder (owner 1), all within Δx/2 of it
+    // boundary samples of the cylinder (owner 1): each at the centroid of the cylinder's part
+    // of its lattice cell, so inside the cylinder (to the quadrature's 0.5 mm), and within the
+    // wall layers of it
     let stepper = sphwater::solver::new_stepper(setup.clone(), mesh_ps);
     let b = stepper.boundary().expect("boundary particles");
     let on_cyl: Vec<_> = (0..b.len()).filter(|&i| b.owner[i] == 1).collect();
-    println!("{} boundary samples on the cylinder", on_cyl.len());
+    let radius = |x: &sphwater::math::Vec3| ((x.x - 0.38).powi(2) + (x.z - 0.073).powi(2)).sqrt();
+    let (lo, hi) = on_cyl.iter().fold((f32::MAX, 0.0f32), |(lo, hi), &i| {
+        let r = radius(&b.x[i]);
+        (lo.min(r), hi.max(r))
+    });
+    println!(
+        "{} boundary samples on the cylinder, at radii {:.1}–{:.1} mm (r = 30 mm)",
+        on_cyl.len(),
+        1e3 * lo,
+        1e3 * hi
+    );
     assert!(on_cyl.len() > 100);
     for &i in &on_cyl {
         let x = b.x[i];
-        let r = ((x.x - 0.38).powi(2) + (x.z - 0.073).powi(2)).sqrt();
         assert!(
-            r < 0.03 + 0.005 && x.y < 0.12 + 0.005,
+            radius(&x) < 0.03 + 5e-4 && x.y < 0.12 + 5e-4,
             "sample {x:?} outside the cylinder"
         );
     }

@@ -62,6 +62,8 @@ pub struct SolveSummary {
     pub restarted: bool,
     /// Times a particle had crossed a solid's surface and was put back (boundary particles).
     pub wall_crossings: u64,
+    /// The same by solid: the domain walls, then each obstacle by its geometryDict name.
+    pub wall_crossings_by_solid: Vec<(String, u64)>,
     /// Iterations and errors of the implicit pressure solver over this run (`None` for WCSPH).
     pub pressure_solver: Option<SolverStats>,
 }
@@ -86,7 +88,16 @@ impl std::fmt::Display for SolveSummary {
             self.particle_steps_per_second
         )?;
         writeln!(f, "  solver bytes/particle {:.0}", self.bytes_per_particle)?;
-        writeln!(f, "  wall crossings caught {}", self.wall_crossings)?;
+        write!(f, "  wall crossings caught {}", self.wall_crossings)?;
+        if self.wall_crossings_by_solid.len() > 1 {
+            let by: Vec<String> = self
+                .wall_crossings_by_solid
+                .iter()
+                .map(|(name, n)| format!("{name} {n}"))
+                .collect();
+            write!(f, " ({})", by.join(", "))?;
+        }
+        writeln!(f)?;
         if let Some(st) = &self.pressure_solver {
             let n = st.steps.max(1) as f64;
             writeln!(
@@ -288,6 +299,8 @@ struct Run {
     last_report: (Instant, u64),
     /// The implicit solver's counters at the last write.
     last_stats: (u64, u64, u64),
+    /// Names of the solids for the summary: the domain walls, then the obstacles.
+    solid_names: Vec<String>,
 }
 
 fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
@@ -347,6 +360,9 @@ impl Run {
             writer,
             objects,
             ctl: c.clone(),
+            solid_names: std::iter::once("domain walls".to_string())
+                .chain(case.geometry.obstacles.iter().map(|(n, _)| n.clone()))
+                .collect(),
             t: time,
             step,
             t_start: time,
@@ -621,6 +637,12 @@ impl Run {
             written: std::mem::take(&mut self.writer.written),
             bytes_per_particle: self.stepper.memory_bytes() as f64 / n.max(1) as f64,
             wall_crossings: self.stepper.wall_crossings(),
+            wall_crossings_by_solid: self
+                .solid_names
+                .iter()
+                .cloned()
+                .zip(self.stepper.wall_crossings_by_solid().iter().copied())
+                .collect(),
             pressure_solver: self.stepper.solver_stats(),
             restarted: self.restarted,
         })

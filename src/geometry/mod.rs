@@ -7,9 +7,10 @@
 //! dictionaries into these types, and the solver takes them as they are.
 
 pub mod seeding;
+pub mod signed_distance_baerentzen2005;
 pub mod solids;
 pub mod trisurface;
 
 pub use seeding::{FluidBlock, Geometry, Perturbation};
-pub use solids::{in_obstacle, Shape, Solid, Walls};
+pub use solids::{in_obstacle, lattice_units, Shape, Solid, Walls};
 pub use trisurface::TriSurface;

@@ -1,7 +1,9 @@
 //! The lattice seeding: the fluid blocks of a [`Geometry`] filled with particles on one
 //! lattice aligned with the domain's lower corner, `min + (i + ½) Δx`, so blocks never overlap
-//! particles and none lies within Δx/2 of a wall, and the obstacles kept dry by the lattice test
-//! they share with the boundary sampling ([`Solid::holds_lattice_point`]).
+//! particles; a lattice point is fluid when it lies outside every solid (beyond no domain face,
+//! in no obstacle: [`Solid::holds_point`]). The boundary sampling fills the solid part of the
+//! same lattice's cells, so near a face cut off the lattice planes a cell is at most half
+//! over- or under-filled.
 //!
 //! [`Geometry::seed`] visits only the lattice points inside the blocks' bounding boxes, not the
 //! whole domain (a 5 cm block in a 20 m domain costs what the block costs). The lattice stays
@@ -10,7 +12,7 @@
 //! [`Geometry::estimate_particles`] gives the count before anything is allocated, for the
 //! case's size guards.
 
-use super::solids::{Shape, Solid};
+use super::solids::{lattice_units, Shape, Solid};
 use crate::math::{vec3, Aabb, Real, Vec3};
 use crate::particles::ParticleSet;
 
@@ -96,11 +98,16 @@ impl Perturbation {
 }
 
 impl Geometry {
-    /// Points of the seeding lattice of spacing `dx` along each axis (the formula of
-    /// [`Geometry::seed`], in its precision).
+    /// Points of the seeding lattice of spacing `dx` along each axis: those inside the domain,
+    /// `min + (i + ½) Δx < max`, with the domain's length in spacings from [`lattice_units`]
+    /// (a length within 1e-4 Δx of a whole number of spacings is that number).
     pub fn lattice_dims(&self, dx: Real) -> [usize; 3] {
         let d = &self.domain;
-        [0, 1, 2].map(|k| ((d.max[k] - d.min[k]) / dx).floor() as usize)
+        [0, 1, 2].map(|k| {
+            (lattice_units(d.max[k] - d.min[k], dx) - 0.5)
+                .ceil()
+                .max(0.0) as usize
+        })
     }
 
     /// The lattice indices whose points may lie in each block: its bounding box, widened by
@@ -149,9 +156,8 @@ impl Geometry {
     }
 
     /// Seeds particles on the lattice of spacing `dx`: a lattice point becomes a particle of the
-    /// first block containing it, unless it belongs to an obstacle
-    /// ([`Solid::holds_lattice_point`], shared with the boundary sampling) or lies outside the
-    /// domain. Particles are created in lattice order (x fastest), ids 0..N−1; the second vector
+    /// first block containing it, unless it lies in an obstacle ([`Solid::holds_point`]) or
+    /// outside the domain. Particles are created in lattice order (x fastest), ids 0..N−1; the second vector
     /// holds each particle's block index. Only the points in the union of the blocks' bounding
     /// boxes are visited, still in lattice order, so the result is that of a sweep over the
     /// whole domain. Call [`Geometry::check_seeding`] first: this allocates what it seeds.
@@ -179,10 +185,8 @@ impl Geometry {
                                 else {
                                     continue;
                                 };
-                                let in_solid = self
-                                    .obstacles
-                                    .iter()
-                                    .any(|(_, o)| o.holds_lattice_point(&x, dx));
+                                let in_solid =
+                                    self.obstacles.iter().any(|(_, o)| o.holds_point(&x));
                                 if !in_solid {
                                     set.push(x, self.fluid[bi].velocity, rho0);
                                     block_of.push(bi as u32);
@@ -230,11 +234,7 @@ mod tests {
                     let Some(bi) = g.fluid.iter().position(|b| b.shape.contains(&x)) else {
                         continue;
                     };
-                    if !g
-                        .obstacles
-                        .iter()
-                        .any(|(_, o)| o.holds_lattice_point(&x, dx))
-                    {
+                    if !g.obstacles.iter().any(|(_, o)| o.holds_point(&x)) {
                         set.push(x, g.fluid[bi].velocity, rho0);
                         block_of.push(bi as u32);
                     }

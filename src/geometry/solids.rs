@@ -85,13 +85,25 @@ impl Shape {
     }
 }
 
-/// `true` when lattice point `x` belongs to the box obstacle `o` at spacing `dx`: strictly
-/// within `Δx/2` of it or inside. Fluid seeding and boundary sampling share this test, so a
-/// lattice point is either fluid or solid.
+/// `true` when `x` lies in the box obstacle `o` (its faces included). Fluid seeding keeps the
+/// lattice points for which this holds dry; the boundary sampling
+/// (`solver::boundary::sampling_cut_cell`) fills the solid part of their cells.
 #[inline]
-pub fn in_obstacle(x: &Vec3, o: &Aabb, dx: Real) -> bool {
-    let margin = 0.5 * dx * 0.999;
-    (0..3).all(|a| x[a] > o.min[a] - margin && x[a] < o.max[a] + margin)
+pub fn in_obstacle(x: &Vec3, o: &Aabb) -> bool {
+    o.contains(x)
+}
+
+/// The number of lattice cells of spacing `dx` along a length `len` measured in spacings
+/// (`len/dx`, in f64 from the f32 inputs), rounded when it lies within 1e-4 of a whole number:
+/// 1.61 m / 2 mm is 805 cells, not the 804.99994 that f32 division floors to 804.
+pub fn lattice_units(len: Real, dx: Real) -> f64 {
+    let u = len as f64 / dx as f64;
+    let r = u.round();
+    if (u - r).abs() < 1e-4 {
+        r
+    } else {
+        u
+    }
 }
 
 /// A solid obstacle: a box, or a closed triangle surface (boundary particles only).
@@ -104,14 +116,17 @@ pub enum Solid {
 }
 
 impl Solid {
-    /// `true` when lattice point `x` at spacing `dx` belongs to the solid: inside it or
-    /// strictly within Δx/2 of it (the test that keeps fluid out of it and makes the boundary
-    /// samples).
+    /// `true` when `x` lies in the solid, its surface included: the test that keeps a fluid
+    /// lattice point out of it (a mesh by the sign of its signed distance, the test the boundary
+    /// sampling uses too).
     #[inline]
-    pub fn holds_lattice_point(&self, x: &Vec3, dx: Real) -> bool {
+    pub fn holds_point(&self, x: &Vec3) -> bool {
         match self {
-            Solid::Box(o) => in_obstacle(x, o, dx),
-            Solid::Mesh(m) => m.contains_with_margin(x, 0.5 * dx * 0.999),
+            Solid::Box(o) => in_obstacle(x, o),
+            Solid::Mesh(m) => {
+                let b = &m.bounds;
+                (0..3).all(|k| x[k] >= b.min[k] && x[k] <= b.max[k]) && m.signed_distance(x) <= 0.0
+            }
         }
     }
     /// The box, for the methods that handle boxes only.
@@ -138,21 +153,39 @@ impl Walls {
     /// into the fluid.
     #[inline(always)]
     pub fn for_each_contact(&self, x: &Vec3, cutoff: Real, mut f: impl FnMut(Real, Vec3)) {
+        self.for_each_contact_of(x, cutoff, |_, d, n| f(d, n));
+    }
+
+    /// [`Walls::for_each_contact`] with the solid of each surface: `f(s, d, n)`, `s` 0 for the
+    /// domain walls and `k + 1` for obstacle `k`. Mesh obstacles are included: the closest point
+    /// on the mesh, its signed distance and the direction to it (Bærentzen & Aanæs 2005).
+    #[inline(always)]
+    pub fn for_each_contact_of(
+        &self,
+        x: &Vec3,
+        cutoff: Real,
+        mut f: impl FnMut(usize, Real, Vec3),
+    ) {
         for k in 0..3 {
             let d_lo = x[k] - self.domain.min[k];
             if d_lo < cutoff {
                 let mut n = Vec3::zeros();
                 n[k] = 1.0;
-                f(d_lo, n);
+                f(0, d_lo, n);
             }
             let d_hi = self.domain.max[k] - x[k];
             if d_hi < cutoff {
                 let mut n = Vec3::zeros();
                 n[k] = -1.0;
-                f(d_hi, n);
+                f(0, d_hi, n);
             }
         }
-        self.for_each_obstacle_contact(x, cutoff, f);
+        for (s, o) in self.obstacles.iter().enumerate() {
+            match o {
+                Solid::Box(b) => box_contact(x, b, cutoff, |d, n| f(s + 1, d, n)),
+                Solid::Mesh(m) => mesh_contact(x, m, cutoff, |d, n| f(s + 1, d, n)),
+            }
+        }
     }
 
     /// Distance to the nearer domain wall on each axis, `cutoff` where both are farther.
@@ -167,38 +200,79 @@ impl Walls {
         d
     }
 
-    /// [`Walls::for_each_contact`] for the box obstacles only (distances to a mesh obstacle are
-    /// not computed: meshes need boundary particles, which sample them instead).
+    /// [`Walls::for_each_contact`] for the box obstacles only (the methods that use it, the
+    /// penalty wall weight, handle boxes only).
     #[inline(always)]
     pub fn for_each_obstacle_contact(&self, x: &Vec3, cutoff: Real, mut f: impl FnMut(Real, Vec3)) {
         for o in self.obstacles.iter().filter_map(Solid::as_box) {
-            let q = x.sup(&o.min).inf(&o.max);
-            let diff = x - q;
-            let d2 = diff.norm_squared();
-            if d2 > 0.0 {
-                if d2 < cutoff * cutoff {
-                    let d = d2.sqrt();
-                    f(d, diff / d);
-                }
-            } else {
-                // inside the solid: leave through the nearest face
-                let mut best = (Real::MAX, Vec3::zeros());
-                for k in 0..3 {
-                    let a = x[k] - o.min[k];
-                    if a < best.0 {
-                        let mut n = Vec3::zeros();
-                        n[k] = -1.0;
-                        best = (a, n);
-                    }
-                    let b = o.max[k] - x[k];
-                    if b < best.0 {
-                        let mut n = Vec3::zeros();
-                        n[k] = 1.0;
-                        best = (b, n);
-                    }
-                }
-                f(-best.0, best.1);
-            }
+            box_contact(x, o, cutoff, &mut f);
         }
     }
+}
+
+/// The surface of box `o` if closer to `x` than `cutoff` (always when `x` is inside):
+/// `f(d, n)`, the signed distance and the unit normal into the fluid.
+#[inline(always)]
+fn box_contact(x: &Vec3, o: &Aabb, cutoff: Real, mut f: impl FnMut(Real, Vec3)) {
+    let q = x.sup(&o.min).inf(&o.max);
+    let diff = x - q;
+    let d2 = diff.norm_squared();
+    if d2 > 0.0 {
+        if d2 < cutoff * cutoff {
+            let d = d2.sqrt();
+            f(d, diff / d);
+        }
+    } else {
+        // inside the solid: leave through the nearest face
+        let mut best = (Real::MAX, Vec3::zeros());
+        for k in 0..3 {
+            let a = x[k] - o.min[k];
+            if a < best.0 {
+                let mut n = Vec3::zeros();
+                n[k] = -1.0;
+                best = (a, n);
+            }
+            let b = o.max[k] - x[k];
+            if b < best.0 {
+                let mut n = Vec3::zeros();
+                n[k] = 1.0;
+                best = (b, n);
+            }
+        }
+        f(-best.0, best.1);
+    }
+}
+
+/// The surface of mesh `m` if closer to `x` than `cutoff` (always when `x` is inside): the
+/// closest point's signed distance and the unit direction from it into the fluid (the
+/// pseudo-normal where `x` lies on the surface). A point outside the mesh's box widened by
+/// `cutoff` costs one box test.
+#[inline(always)]
+fn mesh_contact(x: &Vec3, m: &TriSurface, cutoff: Real, mut f: impl FnMut(Real, Vec3)) {
+    let (b, c) = (&m.bounds, cutoff.max(0.0));
+    if (0..3).any(|k| x[k] < b.min[k] - c || x[k] > b.max[k] + c) {
+        return;
+    }
+    let p = [x.x as f64, x.y as f64, x.z as f64];
+    let cl = m.closest(&p);
+    if cl.distance >= cutoff as f64 {
+        return;
+    }
+    let away: [f64; 3] = std::array::from_fn(|k| p[k] - cl.point[k]);
+    let len = away.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let n = if len > 1e-12 {
+        let s = cl.distance.signum() / len;
+        Vec3::new(
+            (away[0] * s) as Real,
+            (away[1] * s) as Real,
+            (away[2] * s) as Real,
+        )
+    } else {
+        Vec3::new(
+            cl.normal[0] as Real,
+            cl.normal[1] as Real,
+            cl.normal[2] as Real,
+        )
+    };
+    f(cl.distance as Real, n);
 }

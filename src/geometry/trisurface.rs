@@ -12,6 +12,7 @@
 //! (OBJ) crates; a surface that is empty, open or non-manifold (an edge not shared by exactly
 //! two triangles) is an error naming the file.
 
+use super::signed_distance_baerentzen2005::{Closest, SignedDistance};
 use crate::math::{Aabb, Real, Vec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -37,6 +38,8 @@ pub struct TriSurface {
     pub triangles: Vec<[u32; 3]>,
     /// Bounding box.
     pub bounds: Aabb,
+    /// Closest points and signed distances (Bærentzen & Aanæs 2005).
+    sdf: SignedDistance,
 }
 
 fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
@@ -167,6 +170,11 @@ impl TriSurface {
             }
             tris.push(t);
         }
+        if tris.is_empty() {
+            return Err(err(
+                "every triangle of the surface is degenerate (no area)".into()
+            ));
+        }
         // closed 2-manifold: every edge shared by exactly two triangles, in opposite directions
         let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
         for t in &tris {
@@ -218,6 +226,7 @@ impl TriSurface {
                 min: Vec3::new(lo[0] as Real, lo[1] as Real, lo[2] as Real),
                 max: Vec3::new(hi[0] as Real, hi[1] as Real, hi[2] as Real),
             },
+            sdf: SignedDistance::default(),
         };
         // inward-facing triangles give w = −1 inside: flip them once
         if s.signed_volume() < 0.0 {
@@ -225,6 +234,7 @@ impl TriSurface {
                 t.swap(1, 2);
             }
         }
+        s.sdf = SignedDistance::new(&s.vertices, &s.triangles);
         Ok(s)
     }
 
@@ -267,23 +277,90 @@ impl TriSurface {
         self.winding_number(&[x.x as f64, x.y as f64, x.z as f64]) > 0.5
     }
 
-    /// `true` when `x` lies inside the surface or within `margin` of it, approximately: the
-    /// points `x ± margin` along each axis are tested too (used to keep fluid lattice points
-    /// that touch a mesh obstacle out of it, as the box obstacles do with their Δx/2 margin).
-    pub fn contains_with_margin(&self, x: &Vec3, margin: Real) -> bool {
-        if self.contains(x) {
-            return true;
-        }
-        let b = &self.bounds;
-        if (0..3).any(|k| x[k] < b.min[k] - margin || x[k] > b.max[k] + margin) {
-            return false;
-        }
-        (0..3).any(|k| {
-            let mut e = Vec3::zeros();
-            e[k] = margin;
-            self.contains(&(x + e)) || self.contains(&(x - e))
-        })
+    /// The closest point on the surface to `p` \[m\], with the signed distance (negative
+    /// inside) and the outward pseudo-normal there (Bærentzen & Aanæs 2005).
+    pub fn closest(&self, p: &[f64; 3]) -> Closest {
+        self.sdf
+            .closest(&self.vertices, &self.triangles, p)
+            .expect("a surface has triangles (checked when it was made)")
     }
+
+    /// Signed distance from `x` to the surface \[m\], negative inside.
+    pub fn signed_distance(&self, x: &Vec3) -> f64 {
+        self.closest(&[x.x as f64, x.y as f64, x.z as f64]).distance
+    }
+}
+
+/// A closed sphere surface: the icosahedron's faces split in four `level` times, the new
+/// vertices pushed onto the sphere (20·4^level triangles, outward counter-clockwise). For tests
+/// and test cases that need a curved solid.
+pub fn icosphere(centre: [f64; 3], radius: f64, level: u32) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<[f64; 3]> = vec![
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ];
+    let mut f: Vec<[usize; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut next = Vec::with_capacity(4 * f.len());
+        for tri in &f {
+            let mut m = [0; 3];
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                m[k] = *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    v.push(std::array::from_fn(|q| 0.5 * (v[a][q] + v[b][q])));
+                    v.len() - 1
+                });
+            }
+            next.extend([
+                [tri[0], m[0], m[2]],
+                [tri[1], m[1], m[0]],
+                [tri[2], m[2], m[1]],
+                m,
+            ]);
+        }
+        f = next;
+    }
+    let v = v
+        .iter()
+        .map(|p| {
+            let n = norm(p);
+            std::array::from_fn(|q| centre[q] + radius * p[q] / n)
+        })
+        .collect();
+    (v, f)
 }
 
 #[cfg(test)]

@@ -40,6 +40,8 @@ pub struct FluidSystem<K: KernelSet> {
     pub(super) load_parts: Vec<f64>,
     /// Particles the boundary-particle backstop put back inside the solids' surface.
     pub(super) wall_crossings: u64,
+    /// The same by solid (0 the domain walls, k + 1 obstacle k).
+    pub(super) crossings_by_solid: Vec<u64>,
     /// Loads on the solids from the last `compute` (index: 0 domain walls, k + 1 obstacle k).
     pub(super) loads: Vec<SolidLoad>,
     /// `p/ρ²` of every particle, from the density pass.
@@ -75,6 +77,7 @@ impl<K: KernelSet> FluidSystem<K> {
             cell,
         );
         let k = K::new(h);
+        let setup_solids = setup.walls.obstacles.len();
         let wall_weight = match setup.boundary {
             Boundary::Penalty {
                 wall_weight: true, ..
@@ -82,7 +85,7 @@ impl<K: KernelSet> FluidSystem<K> {
             _ => None,
         };
         let mut bnd = match setup.boundary {
-            Boundary::Particles { layers } => Some(BoundaryParticles::sample_boxes(
+            Boundary::Particles { layers } => Some(BoundaryParticles::sample_solids(
                 &setup.walls.domain,
                 &setup.walls.obstacles,
                 setup.spacing,
@@ -111,6 +114,7 @@ impl<K: KernelSet> FluidSystem<K> {
             wall_weight,
             load_parts: Vec::new(),
             wall_crossings: 0,
+            crossings_by_solid: vec![0; 1 + setup_solids],
             loads: Vec::new(),
             p_over_rho2: Vec::new(),
             shift: Vec::new(),
@@ -240,7 +244,8 @@ impl<K: KernelSet> FluidSystem<K> {
         let walls = &st.walls;
         // empty without particle shifting
         let shift = &self.shift;
-        let caught: u64 = self
+        let n_solids = self.crossings_by_solid.len();
+        let caught: Vec<u64> = self
             .ps
             .x
             .par_iter_mut()
@@ -260,12 +265,31 @@ impl<K: KernelSet> FluidSystem<K> {
                     boundary::reflection::reflect(walls, e, x, v);
                 }
                 if backstop {
-                    boundary::particles_akinci2012::backstop(walls, x, v) as u64
+                    boundary::particles_akinci2012::backstop(walls, x, v)
                 } else {
-                    0
+                    None
                 }
             })
-            .sum();
+            .fold(
+                || vec![0u64; n_solids],
+                |mut acc, s| {
+                    if let Some(s) = s {
+                        acc[s] += 1;
+                    }
+                    acc
+                },
+            )
+            .reduce(
+                || vec![0u64; n_solids],
+                |mut a, b| {
+                    a.iter_mut().zip(&b).for_each(|(a, b)| *a += b);
+                    a
+                },
+            );
+        for (t, c) in self.crossings_by_solid.iter_mut().zip(&caught) {
+            *t += c;
+        }
+        let caught: u64 = caught.iter().sum();
         self.wall_crossings += caught;
         self.check(step, time)
     }
@@ -399,6 +423,9 @@ macro_rules! delegate_to_system {
         }
         fn wall_crossings(&self) -> u64 {
             self.sys.wall_crossings
+        }
+        fn wall_crossings_by_solid(&self) -> &[u64] {
+            &self.sys.crossings_by_solid
         }
     };
 }

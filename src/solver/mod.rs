@@ -298,6 +298,8 @@ pub trait Stepper: Send {
     /// How many times a particle had crossed a solid's surface and was put back (boundary
     /// particles only; a resolved flow has none).
     fn wall_crossings(&self) -> u64;
+    /// [`Stepper::wall_crossings`] by solid: 0 the domain walls, `k + 1` obstacle `k`.
+    fn wall_crossings_by_solid(&self) -> &[u64];
     /// Iterations and errors of the implicit pressure solver (`None` for WCSPH).
     fn solver_stats(&self) -> Option<SolverStats>;
 }

@@ -2,7 +2,8 @@
 //! `system/sphDict`, and the `wallFriction` family ([`friction`]) of the boundary particles.
 //!
 //! * [`particles_akinci2012`]: static boundary particles sampling the solids, entering the
-//!   density sum and the pressure force with their volumes (the default);
+//!   density sum and the pressure force with their volumes (the default), placed by the
+//!   cut-cell quadrature of [`sampling_cut_cell`];
 //! * [`reflection`]: elastic / inelastic velocity reflection (Müller, Charypar & Gross 2003, §7);
 //! * [`penalty`]: damped repulsion and an acceleration clamp near walls, optionally with the
 //!   [`wall_weight_harada2007`] density correction.
@@ -17,6 +18,7 @@ pub mod no_slip_morris1997;
 pub mod particles_akinci2012;
 pub mod penalty;
 pub mod reflection;
+pub mod sampling_cut_cell;
 pub mod wall_weight_harada2007;
 
 use super::MethodContext;

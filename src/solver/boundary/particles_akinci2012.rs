@@ -19,16 +19,17 @@
 //! (`p_b = p_i`, Band et al. 2018) balances it but is not energy-consistent and fed a growing
 //! oscillation at low viscosity. Adami's extrapolation is both consistent and stable.
 //!
-//! Sampling ([`BoundaryParticles::sample_boxes`]): the domain walls and the box obstacles are
-//! filled, to `layers` lattice spacings beyond their surface, on the very lattice the fluid is
-//! seeded on (`min + (i + ½) Δx`). Lattice points inside a solid become boundary particles,
-//! those outside become fluid, so the fluid and the boundary together form one complete lattice
-//! and every particle, next to walls, edges, corners and obstacles included, starts at the
-//! interior density. On that lattice Akinci's `1/Σ_k W_bk` over a complete neighbourhood is
-//! exactly the lattice volume `m/ρ0`, which is what each sample gets: evaluated over the
-//! boundary samples alone, as the paper does for its single layer, it would count the missing
-//! fluid half of a surface sample's neighbourhood and over-weight a multi-layer wall about 2×.
-//! The solid surface seen by the fluid is the lattice mid-plane, within Δx/2 of the box face.
+//! Sampling ([`BoundaryParticles::sample_solids`], by `super::sampling_cut_cell`): the solids
+//! are filled, to `layers` lattice spacings beyond their surface, on the cells of the very
+//! lattice the fluid is seeded on (`min + (i + ½) Δx`): one sample per cut or solid cell, at
+//! the centroid of the cell's solid part, with `ψ_b` the lattice mass times the cell's solid
+//! fraction. Where the faces lie on lattice planes, fluid and boundary together form one
+//! complete lattice and every particle, next to walls, edges, corners and obstacles included,
+//! starts at the interior density. On that lattice Akinci's `1/Σ_k W_bk` over a complete
+//! neighbourhood is exactly the lattice volume `m/ρ0`, which is what a whole cell's sample
+//! gets: evaluated over the boundary samples alone, as the paper does for its single layer, it
+//! would count the missing fluid half of a surface sample's neighbourhood and over-weight a
+//! multi-layer wall about 2×.
 
 #[cfg(test)]
 use crate::geometry::in_obstacle;
@@ -86,11 +87,12 @@ pub struct BoundaryParticles {
 }
 
 impl BoundaryParticles {
-    /// Samples the walls of `domain` and the `obstacles` (boxes or closed surfaces) on the fluid
-    /// lattice of spacing `dx`,
-    /// `layers` lattice spacings deep, each sample with `ψ = psi` (the lattice mass), in a grid
-    /// of cells `cell` for queries of radius `support` (the kernel's).
-    pub fn sample_boxes(
+    /// Samples the walls of `domain` and the `obstacles` (boxes or closed surfaces) on the cells
+    /// of the fluid lattice of spacing `dx`, `layers` lattice spacings deep, each sample's `ψ`
+    /// the lattice mass `psi` times the solid fraction of its cell
+    /// ([`super::sampling_cut_cell::sample`]), in a grid of cells `cell` for queries of radius
+    /// `support` (the kernel's).
+    pub fn sample_solids(
         domain: &Aabb,
         obstacles: &[Solid],
         dx: Real,
@@ -99,76 +101,8 @@ impl BoundaryParticles {
         cell: Real,
         support: Real,
     ) -> Self {
-        let l = layers as i64;
-        let n: [i64; 3] =
-            std::array::from_fn(|k| ((domain.max[k] - domain.min[k]) / dx).floor() as i64);
-        let dims: [i64; 3] = std::array::from_fn(|k| n[k] + 2 * l);
-        let at = |i: i64, j: i64, k: i64| {
-            domain.min + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dx
-        };
-        // class of every point of the extended lattice: 0 open, 1 domain wall, 2 + o obstacle
-        let idx =
-            |i: i64, j: i64, k: i64| ((i + l) + dims[0] * ((j + l) + dims[1] * (k + l))) as usize;
-        let mut class = vec![0u16; (dims[0] * dims[1] * dims[2]) as usize];
-        for k in -l..n[2] + l {
-            for j in -l..n[1] + l {
-                for i in -l..n[0] + l {
-                    let inside = i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2];
-                    let c = if !inside {
-                        1
-                    } else {
-                        let x = at(i, j, k);
-                        obstacles
-                            .iter()
-                            .position(|o| o.holds_lattice_point(&x, dx))
-                            .map_or(0, |o| 2 + o as u16)
-                    };
-                    class[idx(i, j, k)] = c;
-                }
-            }
-        }
-        // keep the solid points within `layers` lattice spacings of an open point
-        let reach: Vec<(i64, i64, i64)> = {
-            let mut s = Vec::new();
-            for c in -l..=l {
-                for b in -l..=l {
-                    for a in -l..=l {
-                        if a * a + b * b + c * c <= l * l {
-                            s.push((a, b, c));
-                        }
-                    }
-                }
-            }
-            s
-        };
-        let mut x = Vec::new();
-        let mut owner = Vec::new();
-        for k in -l..n[2] + l {
-            for j in -l..n[1] + l {
-                for i in -l..n[0] + l {
-                    let c = class[idx(i, j, k)];
-                    if c == 0 {
-                        continue;
-                    }
-                    let near_open = reach.iter().any(|&(a, b, cc)| {
-                        let (p, q, r) = (i + a, j + b, k + cc);
-                        p >= 0
-                            && q >= 0
-                            && r >= 0
-                            && p < n[0]
-                            && q < n[1]
-                            && r < n[2]
-                            && class[idx(p, q, r)] == 0
-                    });
-                    if near_open {
-                        x.push(at(i, j, k));
-                        owner.push(c - 1);
-                    }
-                }
-            }
-        }
-        let psi = vec![psi; x.len()];
-        let mut b = Self::new(x, psi, owner, cell, support);
+        let s = super::sampling_cut_cell::sample(domain, obstacles, dx, layers, psi);
+        let mut b = Self::new(s.x, s.psi, s.owner, cell, support);
         b.n_solids = b.n_solids.max(1 + obstacles.len());
         b
     }
@@ -336,18 +270,19 @@ impl BoundaryParticles {
 }
 
 /// The backstop behind the boundary particles: a fluid particle that has crossed a solid's
-/// surface (a domain face or an obstacle box), which the boundary pressure should prevent but
-/// a violent impact at the numerical speed of sound can force, is mirrored back inside and
-/// loses its velocity into the solid, as an inelastic (e = 0) wall would take it. Returns
-/// whether it acted; the run summary reports the count. Measured on `cases/damBreak` before
-/// it existed: 1–2 of 28 224 particles beyond the walls in 5 of 51 frames.
+/// surface (a domain face, an obstacle box or mesh), which the boundary pressure should prevent
+/// but a violent impact at the numerical speed of sound can force, is mirrored back inside and
+/// loses its velocity into the solid, as an inelastic (e = 0) wall would take it. Returns the
+/// solid that caught it (0 the domain walls, `k + 1` obstacle `k`; the last one where it
+/// crossed several), for the per-solid counts in the run summary. Measured on `cases/damBreak`
+/// before it existed: 1–2 of 28 224 particles beyond the walls in 5 of 51 frames.
 #[inline(always)]
-pub fn backstop(walls: &Walls, x: &mut Vec3, v: &mut Vec3) -> bool {
-    let mut acted = false;
+pub fn backstop(walls: &Walls, x: &mut Vec3, v: &mut Vec3) -> Option<usize> {
+    let mut caught = None;
     let (mut pos, mut vel) = (*x, *v);
-    walls.for_each_contact(x, 0.0, |d, n| {
+    walls.for_each_contact_of(x, 0.0, |s, d, n| {
         if d < 0.0 {
-            acted = true;
+            caught = Some(s);
             pos += n * (-2.0 * d);
             let vn = vel.dot(&n);
             if vn < 0.0 {
@@ -357,7 +292,7 @@ pub fn backstop(walls: &Walls, x: &mut Vec3, v: &mut Vec3) -> bool {
     });
     *x = pos;
     *v = vel;
-    acted
+    caught
 }
 
 #[cfg(test)]
@@ -381,11 +316,11 @@ mod tests {
             max: Vec3::new(0.12, 0.04, 0.2),
         };
         let b =
-            BoundaryParticles::sample_boxes(&domain, &[Solid::Box(step)], dx, 2, m, dx, 2.0 * dx);
+            BoundaryParticles::sample_solids(&domain, &[Solid::Box(step)], dx, 2, m, dx, 2.0 * dx);
         let fluid: Vec<Vec3> = (0..20)
             .flat_map(|k| (0..20).flat_map(move |j| (0..20).map(move |i| (i, j, k))))
             .map(|(i, j, kk)| Vec3::new(i as f32 + 0.5, j as f32 + 0.5, kk as f32 + 0.5) * dx)
-            .filter(|x| !in_obstacle(x, &step, dx))
+            .filter(|x| !in_obstacle(x, &step))
             .collect();
         let rho = |x: &Vec3| {
             let mut s = 0.0;
