@@ -189,17 +189,20 @@ fn lobovsky_tank_is_805_spacings_at_2_mm() {
     let f32_quotient = 1.61f32 / 0.002f32;
     let dims = g.lattice_dims(0.002);
     println!(
-        "1.61 m / 2 mm in f32 = {f32_quotient} (floored: {}); lattice points {dims:?} (expected [805, 300, 75])",
+        "1.61 m / 2 mm in f32 = {f32_quotient} (floored: {}); lattice cells {dims:?} (expected [805, 300, 75])",
         f32_quotient.floor()
     );
     assert_eq!(dims, [805, 300, 75]);
     for dx in [0.01f32, 0.0075, 0.005, 0.0025] {
         let n = g.lattice_dims(dx)[0];
         let face = n as f32 * dx;
-        println!("Δx = {dx}: {n} points along x, the last cell ends at {face} m");
+        println!(
+            "Δx = {dx}: {n} cells wholly inside along x, the last one ends at {face} m \
+             (expected within one spacing before the wall at 1.61 m)"
+        );
         assert!(
-            (1.61 - face).abs() <= 0.5 * dx,
-            "the far wall within Δx/2 of the last cell"
+            face <= 1.61 + 1e-4 * dx && 1.61 - face < dx,
+            "the last open cell ends at the far wall or less than Δx before it"
         );
     }
 }
@@ -250,4 +253,43 @@ fn the_backstop_puts_a_particle_back_out_of_a_mesh_obstacle() {
         sphwater::solver::boundary::particles_akinci2012::backstop(&walls, &mut y, &mut w),
         None
     );
+}
+
+#[test]
+fn dfsph_dam_break_beside_a_wall_cut_off_the_lattice_stays_off_it() {
+    // Lobovsky's column at Δx = 20 mm in a tank whose width w puts the far z wall inside the
+    // last lattice cell (w = 7.55, 7.75 and 7.85 spacings). Only the cells wholly open are
+    // seeded, 7 across, so no fluid particle shares a cut cell with that cell's boundary
+    // sample; when one did, DFSPH blew the particles beside the wall off it at ~10 m/s in
+    // the first millisecond and the backstop caught 171–620 crossings by t = 0.08 s.
+    // Expected: 30 × 15 × 7 particles and no crossing.
+    let dx = 0.02;
+    for w in [0.151, 0.155, 0.157] {
+        let (_tmp, dir) = copy_case("damBreakLobovsky");
+        set_entry(
+            &dir.join("system/sphDict"),
+            "particleSpacing",
+            &format!("{dx}"),
+        );
+        let gd = dir.join("system/geometryDict");
+        let text = std::fs::read_to_string(&gd).unwrap();
+        let text = text
+            .replace("(1.61 0.6 0.15)", &format!("(1.61 0.6 {w})"))
+            .replace("(0.6 0.3 0.15)", &format!("(0.6 0.3 {w})"));
+        std::fs::write(&gd, text).unwrap();
+        let cd = dir.join("system/controlDict");
+        set_entry(&cd, "endTime", "0.08");
+        set_entry(&cd, "writeInterval", "0.08");
+        let s = solve(&dir);
+        println!(
+            "w = {w} m ({:.2} Δx): {} particles (expected {}), {} steps, {} wall crossings (expected 0)",
+            w / dx,
+            s.particles,
+            30 * 15 * 7,
+            s.steps,
+            s.wall_crossings
+        );
+        assert_eq!(s.particles, 30 * 15 * 7, "w = {w}");
+        assert_eq!(s.wall_crossings, 0, "w = {w}");
+    }
 }

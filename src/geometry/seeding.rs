@@ -1,9 +1,11 @@
 //! The lattice seeding: the fluid blocks of a [`Geometry`] filled with particles on one
 //! lattice aligned with the domain's lower corner, `min + (i + ½) Δx`, so blocks never overlap
-//! particles; a lattice point is fluid when it lies outside every solid (beyond no domain face,
-//! in no obstacle: [`Solid::holds_point`]). The boundary sampling fills the solid part of the
-//! same lattice's cells, so near a face cut off the lattice planes a cell is at most half
-//! over- or under-filled.
+//! particles; a lattice point is fluid when its cell is open
+//! ([`LatticeCells::is_open`]: no domain face and no obstacle cuts it). The boundary sampling
+//! fills the solid part of every other cell, so no cell holds more than its volume of matter:
+//! a fluid particle in a cut cell would sit beside that cell's boundary sample, overfill it,
+//! and the pressure solve would blow it off the wall in its first step (DFSPH removes a
+//! density error in one step, at a speed of the error over Δt).
 //!
 //! [`Geometry::seed`] visits only the lattice points inside the blocks' bounding boxes, not the
 //! whole domain (a 5 cm block in a 20 m domain costs what the block costs). The lattice stays
@@ -12,6 +14,7 @@
 //! [`Geometry::estimate_particles`] gives the count before anything is allocated, for the
 //! case's size guards.
 
+use super::lattice_cells::LatticeCells;
 use super::solids::{lattice_units, Shape, Solid};
 use crate::math::{vec3, Aabb, Real, Vec3};
 use crate::particles::ParticleSet;
@@ -98,16 +101,18 @@ impl Perturbation {
 }
 
 impl Geometry {
-    /// Points of the seeding lattice of spacing `dx` along each axis: those inside the domain,
-    /// `min + (i + ½) Δx < max`, with the domain's length in spacings from [`lattice_units`]
-    /// (a length within 1e-4 Δx of a whole number of spacings is that number).
+    /// Cells of the seeding lattice of spacing `dx` along each axis that lie wholly inside the
+    /// domain, `min + (i + 1) Δx ≤ max`, with the domain's length in spacings from
+    /// [`lattice_units`] (a length within 1e-4 Δx of a whole number of spacings is that
+    /// number).
     pub fn lattice_dims(&self, dx: Real) -> [usize; 3] {
         let d = &self.domain;
-        [0, 1, 2].map(|k| {
-            (lattice_units(d.max[k] - d.min[k], dx) - 0.5)
-                .ceil()
-                .max(0.0) as usize
-        })
+        [0, 1, 2].map(|k| lattice_units(d.max[k] - d.min[k], dx).floor().max(0.0) as usize)
+    }
+
+    /// The lattice cells of spacing `dx` against the domain and the obstacles.
+    pub fn cells(&self, dx: Real) -> LatticeCells<'_> {
+        LatticeCells::new(&self.domain, self.obstacles.iter().map(|(_, o)| o), dx)
     }
 
     /// The lattice indices whose points may lie in each block: its bounding box, widened by
@@ -156,8 +161,7 @@ impl Geometry {
     }
 
     /// Seeds particles on the lattice of spacing `dx`: a lattice point becomes a particle of the
-    /// first block containing it, unless it lies in an obstacle ([`Solid::holds_point`]) or
-    /// outside the domain. Particles are created in lattice order (x fastest), ids 0..N−1; the second vector
+    /// first block containing it, unless a solid cuts its cell ([`LatticeCells::is_open`]). Particles are created in lattice order (x fastest), ids 0..N−1; the second vector
     /// holds each particle's block index. Only the points in the union of the blocks' bounding
     /// boxes are visited, still in lattice order, so the result is that of a sweep over the
     /// whole domain. Call [`Geometry::check_seeding`] first: this allocates what it seeds.
@@ -166,6 +170,7 @@ impl Geometry {
         let mut block_of = Vec::new();
         let d = &self.domain;
         let boxes = self.index_boxes(dx);
+        let cells = self.cells(dx);
         let inside = |r: &[usize; 2], v: usize| r[0] <= v && v < r[1];
         let (mut zs, mut ys, mut xs) = (Vec::new(), Vec::new(), Vec::new());
         merge_ranges(boxes.iter().map(|b| b[2]), &mut zs);
@@ -185,9 +190,7 @@ impl Geometry {
                                 else {
                                     continue;
                                 };
-                                let in_solid =
-                                    self.obstacles.iter().any(|(_, o)| o.holds_point(&x));
-                                if !in_solid {
+                                if cells.is_open([i, j, k].map(|v| v as i64)) {
                                     set.push(x, self.fluid[bi].velocity, rho0);
                                     block_of.push(bi as u32);
                                 }
@@ -226,6 +229,7 @@ mod tests {
         let mut block_of = Vec::new();
         let d = &g.domain;
         let [nx, ny, nz] = g.lattice_dims(dx);
+        let cells = g.cells(dx);
         for k in 0..nz {
             for j in 0..ny {
                 for i in 0..nx {
@@ -234,7 +238,7 @@ mod tests {
                     let Some(bi) = g.fluid.iter().position(|b| b.shape.contains(&x)) else {
                         continue;
                     };
-                    if !g.obstacles.iter().any(|(_, o)| o.holds_point(&x)) {
+                    if cells.is_open([i, j, k].map(|v| v as i64)) {
                         set.push(x, g.fluid[bi].velocity, rho0);
                         block_of.push(bi as u32);
                     }

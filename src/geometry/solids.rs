@@ -85,9 +85,7 @@ impl Shape {
     }
 }
 
-/// `true` when `x` lies in the box obstacle `o` (its faces included). Fluid seeding keeps the
-/// lattice points for which this holds dry; the boundary sampling
-/// (`solver::boundary::sampling_cut_cell`) fills the solid part of their cells.
+/// `true` when `x` lies in the box obstacle `o` (its faces included).
 #[inline]
 pub fn in_obstacle(x: &Vec3, o: &Aabb) -> bool {
     o.contains(x)
@@ -97,13 +95,7 @@ pub fn in_obstacle(x: &Vec3, o: &Aabb) -> bool {
 /// (`len/dx`, in f64 from the f32 inputs), rounded when it lies within 1e-4 of a whole number:
 /// 1.61 m / 2 mm is 805 cells, not the 804.99994 that f32 division floors to 804.
 pub fn lattice_units(len: Real, dx: Real) -> f64 {
-    let u = len as f64 / dx as f64;
-    let r = u.round();
-    if (u - r).abs() < 1e-4 {
-        r
-    } else {
-        u
-    }
+    super::lattice_cells::snap(len as f64 / dx as f64)
 }
 
 /// A solid obstacle: a box, or a closed triangle surface (boundary particles only).
@@ -116,19 +108,6 @@ pub enum Solid {
 }
 
 impl Solid {
-    /// `true` when `x` lies in the solid, its surface included: the test that keeps a fluid
-    /// lattice point out of it (a mesh by the sign of its signed distance, the test the boundary
-    /// sampling uses too).
-    #[inline]
-    pub fn holds_point(&self, x: &Vec3) -> bool {
-        match self {
-            Solid::Box(o) => in_obstacle(x, o),
-            Solid::Mesh(m) => {
-                let b = &m.bounds;
-                (0..3).all(|k| x[k] >= b.min[k] && x[k] <= b.max[k]) && m.signed_distance(x) <= 0.0
-            }
-        }
-    }
     /// The box, for the methods that handle boxes only.
     pub fn as_box(&self) -> Option<&Aabb> {
         match self {
