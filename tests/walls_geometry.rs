@@ -10,7 +10,9 @@
 //! * the lattice count of a length that is a whole number of spacings in decimal but not in
 //!   f32 (Lobovsky's 1.61 m at 2 mm is 805 spacings);
 //! * the backstop puts a particle pushed into a mesh obstacle back outside and counts it
-//!   against that obstacle.
+//!   against that obstacle;
+//! * a DFSPH dam break beside a wall that cuts the last lattice cells: only open cells are
+//!   seeded, and no particle crosses the wall.
 
 mod common;
 use common::*;
