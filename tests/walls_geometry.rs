@@ -221,6 +221,7 @@ fn the_backstop_puts_a_particle_back_out_of_a_mesh_obstacle() {
             }),
             Solid::Mesh(mesh.clone()),
         ],
+        poses: Vec::new(),
     };
     let centre = Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32);
     let dir = Vec3::new(0.3, -0.5, 0.8).normalize();

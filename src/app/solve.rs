@@ -351,6 +351,8 @@ impl Run {
                 ],
             )?;
         }
+        // the solids in prescribed motion where their laws have them at the start time
+        stepper.place_solids(time);
         stepper.compute();
         let now = Instant::now();
         let mut run = Self {
@@ -485,9 +487,10 @@ impl Run {
             target = target.min(k * interval);
         }
         let (dt, lands) = land_on(t, target, dt);
-        self.stepper.advance(dt, step + 1, t + dt)?;
+        let t_new = if lands { target } else { t + dt };
+        self.stepper.advance(dt, step + 1, t_new)?;
         self.step += 1;
-        self.t = if lands { target } else { t + dt };
+        self.t = t_new;
         self.stepper.compute();
         Ok(dt)
     }

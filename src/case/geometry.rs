@@ -12,11 +12,12 @@
 //! ([`crate::geometry::seeding`]). [`Geometry::check_wall_sampling`] bounds the
 //! boundary-particle sampling of the domain's lattice likewise.
 
-use super::foam::{Dict, FoamError, Value};
+use super::foam::{Dict, FoamError, Pos, Value};
 use crate::geometry::{FluidBlock, Geometry, Perturbation, Shape, Solid, TriSurface};
 pub use crate::math::Aabb;
 use crate::math::{vec3, Real, Vec3};
 use crate::solver::hydrostatic_start::Column;
+use crate::solver::motion::{self, BodyMotion, DVec3, Law};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -140,12 +141,12 @@ impl Geometry {
                 };
                 let (solid, bounds) = match b.word("type")? {
                     "box" => {
-                        b.check_keys(&["type", "min", "max"])?;
+                        b.check_keys(&["type", "min", "max", "motion"])?;
                         let bx = read_box(b)?;
                         (Solid::Box(bx), bx)
                     }
                     "triSurface" => {
-                        b.check_keys(&["type", "file"])?;
+                        b.check_keys(&["type", "file", "motion"])?;
                         let m = read_surface(b, case_dir)?;
                         let bounds = m.bounds;
                         (Solid::Mesh(m), bounds)
@@ -293,5 +294,102 @@ fn outside(domain: &Aabb, bounds: &Aabb, what: &str, name: &str) -> Option<Strin
             v(&domain.min),
             v(&domain.max)
         )
+    })
+}
+
+/// The `motion` sub-dictionaries of the obstacles of geometryDict `d` (already read into
+/// `geometry`), in obstacle order; a table file is read from `<case>/constant/`. Bad input
+/// (unknown type, missing key, a table out of time order or missing) names file and line.
+pub fn read_motions(
+    d: &Dict,
+    geometry: &Geometry,
+    case_dir: &Path,
+) -> Result<Vec<BodyMotion>, FoamError> {
+    let mut out = Vec::new();
+    let Some(od) = d.subdict_opt("obstacles") else {
+        return Ok(out);
+    };
+    for (k, (name, solid)) in geometry.obstacles.iter().enumerate() {
+        let Some(md) = od.subdict(name)?.subdict_opt("motion") else {
+            continue;
+        };
+        let b = match solid {
+            Solid::Box(b) => *b,
+            Solid::Mesh(m) => m.bounds,
+        };
+        let c = (b.min + b.max) * 0.5;
+        let centre = DVec3::new(c.x as f64, c.y as f64, c.z as f64);
+        out.push(BodyMotion {
+            name: name.clone(),
+            obstacle: k,
+            centre,
+            law: read_law(md, case_dir)?,
+        });
+    }
+    Ok(out)
+}
+
+/// One `motion { type ...; }`, its keys checked against the law's declaration.
+fn read_law(md: &Dict, case_dir: &Path) -> Result<Law, FoamError> {
+    let kind = md.word("type")?;
+    if kind == "rigidBody" {
+        return Err(md.error_at(
+            "type",
+            "motion type rigidBody (a floating body) is not yet supported; valid: linear, oscillating, rotating, table",
+        ));
+    }
+    let Some(method) = motion::FAMILY.methods.iter().find(|m| m.name == kind) else {
+        return Err(md.error_at(
+            "type",
+            format!("unknown motion type '{kind}'; valid: linear, oscillating, rotating, table"),
+        ));
+    };
+    let mut keys = vec!["type"];
+    keys.extend(method.params.iter().map(|p| p.name));
+    md.check_keys(&keys)?;
+    let bad = |(key, msg): (&str, String)| md.error_at(key, format!("motion {kind}: {msg}"));
+    Ok(match kind {
+        "linear" => Law::Linear(
+            motion::linear::Linear::new(
+                md.vector("velocity")?,
+                md.scalar_or("start", 0.0)?,
+                md.scalar_or("end", f64::INFINITY)?,
+            )
+            .map_err(bad)?,
+        ),
+        "oscillating" => Law::Oscillating(
+            motion::oscillating::Oscillating::new(md.vector("amplitude")?, md.scalar("period")?)
+                .map_err(bad)?,
+        ),
+        "rotating" => Law::Rotating(
+            motion::rotating::Rotating::new(
+                md.vector("origin")?,
+                md.vector("axis")?,
+                md.scalar("omega")?,
+            )
+            .map_err(bad)?,
+        ),
+        _ => {
+            let file = md.word("file")?;
+            let path = case_dir.join("constant").join(file);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                md.error_at(
+                    "file",
+                    format!(
+                        "cannot read the motion table {} ({e}); tables live in constant/",
+                        path.display()
+                    ),
+                )
+            })?;
+            let mut tab = motion::table::Table::parse(&text).map_err(|e| FoamError::Invalid {
+                pos: Pos::new(&path, e.line, 1),
+                key: "motion table".into(),
+                msg: e.message,
+            })?;
+            if md.contains("origin") {
+                tab.origin = Some(DVec3::from(md.vector("origin")?));
+            }
+            Law::Table(tab)
+        }
     })
 }

@@ -59,6 +59,8 @@ pub struct Case {
     pub geometry: Geometry,
     /// `system/sphDict`
     pub sph: SphSettings,
+    /// The obstacles in prescribed motion (`motion` in system/geometryDict).
+    pub motions: Vec<crate::solver::motion::BodyMotion>,
     /// Values the case sets that the chosen methods do not use (printed as warnings: users
     /// compare physical numbers and must know which ones act).
     pub warnings: Vec<Warning>,
@@ -82,11 +84,13 @@ impl Case {
                     .iter()
                     .map(|(_, b)| b.clone())
                     .collect(),
+                poses: Vec::new(),
             },
             self.control.max_co,
             self.control.max_delta_t,
         );
         setup.loads = !self.control.forces.is_empty();
+        setup.motions = self.motions.clone();
         setup
     }
 
@@ -178,6 +182,16 @@ impl Case {
                     .into());
             }
         }
+        let motions = geometry::read_motions(&geometry_dict, &geometry, dir)?;
+        if let (Some(m), false) = (motions.first(), particles) {
+            let od = geometry_dict.subdict("obstacles")?.subdict(&m.name)?;
+            return Err(od
+                .error_at(
+                    "motion",
+                    format!("the moving obstacle '{}' needs boundary akinci2012 in system/sphDict (the other boundary methods hold solids at rest)", m.name),
+                )
+                .into());
+        }
         // forces function objects name solids of geometryDict and need boundary particles
         for fo in &control.forces {
             let at = control_dict.subdict("functions")?.subdict(&fo.name)?;
@@ -216,6 +230,7 @@ impl Case {
             physical,
             geometry,
             sph,
+            motions,
             warnings,
         })
     }

@@ -12,5 +12,5 @@ pub mod solids;
 pub mod trisurface;
 
 pub use seeding::{FluidBlock, Geometry, Perturbation};
-pub use solids::{in_obstacle, lattice_units, Shape, Solid, Walls};
+pub use solids::{in_obstacle, lattice_units, Shape, Solid, WallPose, Walls};
 pub use trisurface::TriSurface;

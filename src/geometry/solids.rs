@@ -4,7 +4,7 @@
 //! fluid inside, and the obstacles, fluid outside) with the distances from a particle to them.
 
 use super::trisurface::TriSurface;
-use crate::math::{Aabb, Real, Vec3};
+use crate::math::{Aabb, Mat3, Real, Vec3};
 use std::sync::Arc;
 
 /// Shape of a fluid block.
@@ -145,6 +145,38 @@ pub struct Walls {
     pub domain: Aabb,
     /// Obstacles (fluid outside), in geometryDict order.
     pub obstacles: Vec<Solid>,
+    /// Where each moving obstacle stands now (index: obstacle; empty or `None`: at rest as
+    /// given). The solver sets them every step from the motion laws.
+    pub poses: Vec<Option<WallPose>>,
+}
+
+/// The rigid placement of a moving obstacle: the point `X` of the solid as given lies at
+/// `x = R (X − o) + o + d`, and the solid moves there with `v(x) = ḋ + ω × (x − o − d)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallPose {
+    /// `R`.
+    pub rot: Mat3,
+    /// `o` \[m\].
+    pub origin: Vec3,
+    /// `d` \[m\].
+    pub d: Vec3,
+    /// `ḋ` [m/s].
+    pub v: Vec3,
+    /// ω [rad/s].
+    pub omega: Vec3,
+}
+
+impl WallPose {
+    /// The point of the solid as given that lies at `x`.
+    #[inline(always)]
+    pub fn to_body(&self, x: &Vec3) -> Vec3 {
+        self.rot.tr_mul(&(x - self.origin - self.d)) + self.origin
+    }
+    /// The solid's velocity at `x`.
+    #[inline(always)]
+    pub fn velocity_at(&self, x: &Vec3) -> Vec3 {
+        self.v + self.omega.cross(&(x - self.origin - self.d))
+    }
 }
 
 impl Walls {
@@ -181,10 +213,29 @@ impl Walls {
             }
         }
         for (s, o) in self.obstacles.iter().enumerate() {
+            if let Some(Some(p)) = self.poses.get(s) {
+                // a moving solid: the contact in the solid's own frame, the normal turned back
+                let xb = p.to_body(x);
+                match o {
+                    Solid::Box(b) => box_contact(&xb, b, cutoff, |d, n| f(s + 1, d, p.rot * n)),
+                    Solid::Mesh(m) => mesh_contact(&xb, m, cutoff, |d, n| f(s + 1, d, p.rot * n)),
+                }
+                continue;
+            }
             match o {
                 Solid::Box(b) => box_contact(x, b, cutoff, |d, n| f(s + 1, d, n)),
                 Solid::Mesh(m) => mesh_contact(x, m, cutoff, |d, n| f(s + 1, d, n)),
             }
+        }
+    }
+
+    /// The velocity of solid `s` (0 the domain walls, `k + 1` obstacle `k`) at `x`: zero but for
+    /// a moving obstacle.
+    #[inline(always)]
+    pub fn velocity_of(&self, s: usize, x: &Vec3) -> Vec3 {
+        match s.checked_sub(1).and_then(|k| self.poses.get(k)) {
+            Some(Some(p)) => p.velocity_at(x),
+            _ => Vec3::zeros(),
         }
     }
 

@@ -25,6 +25,8 @@ pub struct Dfsph<K: KernelSet> {
     work: dfsph_bender2017::Work,
     /// What the implicit pressure solver did.
     stats: SolverStats,
+    /// The moving walls' part of every particle's divergence (empty: walls at rest).
+    vb_div: Vec<Real>,
 }
 
 impl<K: KernelSet> Dfsph<K> {
@@ -57,6 +59,7 @@ impl<K: KernelSet> Dfsph<K> {
             cfg,
             work: dfsph_bender2017::Work::default(),
             stats: SolverStats::default(),
+            vb_div: Vec::new(),
         }
     }
 
@@ -95,6 +98,14 @@ impl<K: KernelSet> Dfsph<K> {
     /// The implicit solves of a step: divergence-free on the current velocities, then the
     /// non-pressure accelerations, then constant density on the predicted velocities.
     fn implicit_velocities(&mut self, cfg: &dfsph_bender2017::Dfsph, dt: Real) {
+        if let (Some(b), true) = (self.sys.bnd.as_ref(), self.sys.moving.is_some()) {
+            let arrays = (
+                self.sys.ps.x.as_slice(),
+                b.x.as_slice(),
+                self.sys.solid_v.as_slice(),
+            );
+            dfsph_bender2017::wall_divergence(&self.work, &self.sys.bl, arrays, &mut self.vb_div);
+        }
         let sys = dfsph_bender2017::System {
             nl: &self.sys.nl,
             bl: &self.sys.bl,
@@ -102,6 +113,7 @@ impl<K: KernelSet> Dfsph<K> {
             xb: self.sys.bnd.as_ref().map_or(&[], |b| b.x.as_slice()),
             rho: &self.sys.ps.rho,
             rho0: self.sys.setup.rho0,
+            vb_div: &self.vb_div,
         };
         let div = if cfg.divergence {
             sys.solve_divergence(
@@ -146,12 +158,14 @@ impl<K: KernelSet> Stepper for Dfsph<K> {
         let dt = dt as Real;
         let cfg = self.cfg;
         self.implicit_velocities(&cfg, dt);
+        // the walls at the new time, then the particles (their backstop against them)
+        self.sys.place_solids(time);
         // the solver has set v^{n+1}; symplectic Euler
         self.sys.move_particles(dt, true, step, time)
     }
 
     fn memory_bytes(&self) -> usize {
-        self.sys.memory_bytes() + self.work.memory_bytes()
+        self.sys.memory_bytes() + self.work.memory_bytes() + self.vb_div.capacity() * 4
     }
 
     fn solver_stats(&self) -> Option<SolverStats> {

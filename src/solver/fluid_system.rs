@@ -7,6 +7,7 @@
 //! solver keeps between steps) lives in their steppers, [`super::wcsph::Wcsph`] and
 //! [`super::dfsph::Dfsph`], which own a `FluidSystem` each.
 
+use super::boundary::moving_solids::{sample_with_motion, MovingSolids};
 use super::boundary::particles_akinci2012::BoundaryParticles;
 use super::boundary::wall_weight_harada2007::WallWeight;
 use super::boundary::{self, Boundary};
@@ -53,6 +54,8 @@ pub struct FluidSystem<K: KernelSet> {
     pub(super) wall_v: Vec<Vec3>,
     /// The solids' own velocity at each sample (empty: at rest).
     pub(super) solid_v: Vec<Vec3>,
+    /// The solids in prescribed motion and their samples (`None`: every solid at rest).
+    pub(super) moving: Option<MovingSolids>,
     /// Which samples the fluid reaches this step (scratch).
     wall_active: Vec<bool>,
     /// The passes' buffers of `particleShifting sun2017`.
@@ -85,20 +88,27 @@ impl<K: KernelSet> FluidSystem<K> {
             _ => None,
         };
         let mut bnd = match setup.boundary {
-            Boundary::Particles { layers } => Some(BoundaryParticles::sample_solids(
-                &setup.walls.domain,
-                &setup.walls.obstacles,
-                setup.spacing,
-                layers,
-                setup.mass,
-                cell,
-                h,
-            )),
+            Boundary::Particles { layers } if setup.motions.is_empty() => {
+                Some(BoundaryParticles::sample_solids(
+                    &setup.walls.domain,
+                    &setup.walls.obstacles,
+                    setup.spacing,
+                    layers,
+                    setup.mass,
+                    cell,
+                    h,
+                ))
+            }
+            Boundary::Particles { layers } => Some(Self::moving_samples(&setup, layers, cell)),
             _ => None,
         };
         if let Some(b) = bnd.as_mut().filter(|_| gather) {
             b.enable_gather();
         }
+        let moving = bnd
+            .as_ref()
+            .filter(|_| !setup.motions.is_empty())
+            .map(|b| MovingSolids::new(setup.motions.clone(), b, setup_solids));
         Self {
             k,
             setup,
@@ -120,8 +130,42 @@ impl<K: KernelSet> FluidSystem<K> {
             shift: Vec::new(),
             wall_v: Vec::new(),
             solid_v: Vec::new(),
+            moving,
             wall_active: Vec::new(),
             shift_work: Default::default(),
+        }
+    }
+
+    /// The boundary samples of a case with moving solids ([`sample_with_motion`]), in a grid
+    /// over the domain widened by the layers and the support, where the moving samples are
+    /// sorted again every step.
+    fn moving_samples(setup: &Setup, layers: usize, cell: Real) -> BoundaryParticles {
+        let (walls, h) = (&setup.walls, setup.h);
+        let moving: Vec<bool> = (0..walls.obstacles.len())
+            .map(|k| setup.motions.iter().any(|m| m.obstacle == k))
+            .collect();
+        let s = sample_with_motion(
+            &walls.domain,
+            &walls.obstacles,
+            &moving,
+            setup.spacing,
+            layers,
+            setup.mass,
+        );
+        let mut b = BoundaryParticles::new(s.x, s.psi, s.owner, cell, h);
+        b.ensure_solids(1 + walls.obstacles.len());
+        let pad = Vec3::repeat(h + (layers + 1) as Real * setup.spacing);
+        b.widen_grid(walls.domain.min - pad, walls.domain.max + pad);
+        let (x, psi, owner) = (b.x.clone(), b.psi.clone(), b.owner.clone());
+        b.resort_from(&x, &psi, &owner, &mut Vec::new());
+        b
+    }
+
+    /// Places the moving solids at `t` (their samples, velocities and surfaces); nothing when
+    /// every solid is at rest.
+    pub(super) fn place_solids(&mut self, t: f64) {
+        if let (Some(m), Some(b)) = (self.moving.as_mut(), self.bnd.as_mut()) {
+            m.place(t, b, &mut self.setup.walls, &mut self.solid_v);
         }
     }
 
@@ -201,7 +245,12 @@ impl<K: KernelSet> FluidSystem<K> {
             .par_iter()
             .map(|a| a.norm_squared())
             .reduce(|| 0.0, Real::max);
-        ((v as f64).sqrt(), (a as f64).sqrt())
+        let mut v = (v as f64).sqrt();
+        if self.moving.is_some() {
+            // the time step respects the moving walls' speed too
+            v = v.max(MovingSolids::max_speed(&self.solid_v));
+        }
+        (v, (a as f64).sqrt())
     }
 
     /// Moves the particles by `dt`: the particle shifts, then the position update (the
@@ -426,6 +475,12 @@ macro_rules! delegate_to_system {
         }
         fn wall_crossings_by_solid(&self) -> &[u64] {
             &self.sys.crossings_by_solid
+        }
+        fn place_solids(&mut self, t: f64) {
+            self.sys.place_solids(t)
+        }
+        fn moving_solids(&self) -> Option<&crate::solver::boundary::moving_solids::MovingSolids> {
+            self.sys.moving.as_ref()
         }
     };
 }

@@ -30,6 +30,7 @@ pub mod fluid_system;
 pub mod forces;
 pub mod hydrostatic_start;
 pub mod integrator;
+pub mod motion;
 pub mod pressure_force;
 pub mod pressure_solver;
 pub mod shifting;
@@ -166,6 +167,8 @@ pub struct Setup {
     pub limits: StepLimits,
     /// Sum the loads on the solids every step (a `forces` function object asks for them).
     pub loads: bool,
+    /// The obstacles in prescribed motion (empty: every solid at rest).
+    pub motions: Vec<motion::BodyMotion>,
 }
 
 impl Setup {
@@ -241,6 +244,7 @@ impl Setup {
                 max_dt,
             },
             loads: false,
+            motions: Vec::new(),
         }
     }
 }
@@ -277,7 +281,8 @@ pub trait Stepper: Send {
     fn accelerations(&self) -> &[Vec3];
     /// Largest speed [m/s] and acceleration [m/s²] after [`Stepper::compute`].
     fn extremes(&self) -> (f64, f64);
-    /// Integrates by `dt` and checks stability.
+    /// Integrates by `dt` to the time `time` (the moving solids are placed there first) and
+    /// checks stability.
     fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError>;
     /// Shepard-interpolated `(p, U, rho)` at `x` from the last computed state, the pressure
     /// with the hydrostatic correction of Adami et al. (2012, eq. 27); `None` in air.
@@ -302,6 +307,11 @@ pub trait Stepper: Send {
     fn wall_crossings_by_solid(&self) -> &[u64];
     /// Iterations and errors of the implicit pressure solver (`None` for WCSPH).
     fn solver_stats(&self) -> Option<SolverStats>;
+    /// Places the solids in prescribed motion at `t` (before the first [`Stepper::compute`]
+    /// of a run; [`Stepper::advance`] moves them to its end time itself).
+    fn place_solids(&mut self, t: f64);
+    /// The solids in prescribed motion (`None`: every solid at rest).
+    fn moving_solids(&self) -> Option<&boundary::moving_solids::MovingSolids>;
 }
 
 /// Builds the stepper for the case's pressure solver and kernel (dispatched once here).

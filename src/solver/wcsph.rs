@@ -125,6 +125,8 @@ impl<K: KernelSet> Wcsph<K> {
         let bnd = self.sys.bnd.as_ref();
         let (x, v, rho) = (&self.sys.ps.x, &self.sys.ps.v, &self.sys.ps.rho);
         let soa = &self.sys.soa;
+        // the samples' own velocities (a moving solid's; empty at rest)
+        let vb = &self.sys.solid_v;
         let n = x.len();
         self.drho.resize(n, 0.0);
         self.sys.nl.prepare(n, CHUNK);
@@ -193,8 +195,14 @@ impl<K: KernelSet> Wcsph<K> {
                                 continue;
                             }
                             let inv_r = 1.0 / r2.sqrt();
-                            bdiv +=
-                                b.psi[j as usize] * vi.dot(&xib) * k.grad_scale(r2 * inv_r, inv_r);
+                            // the relative velocity against a moving solid's sample
+                            let vrel = match vb.get(j as usize) {
+                                Some(w) => vi - w,
+                                None => vi,
+                            };
+                            bdiv += b.psi[j as usize]
+                                * vrel.dot(&xib)
+                                * k.grad_scale(r2 * inv_r, inv_r);
                         }
                     }
                     bl.end_particle();
@@ -247,7 +255,10 @@ impl<K: KernelSet> Stepper for Wcsph<K> {
                 &ps.x,
                 &ps.p,
                 &ps.rho,
-                &sys.setup.g,
+                (
+                    &sys.setup.g,
+                    sys.moving.as_ref().map_or(&[][..], |m| &m.accel),
+                ),
                 &sys.setup.eos,
             );
         }
@@ -257,6 +268,8 @@ impl<K: KernelSet> Stepper for Wcsph<K> {
 
     fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
         let dt = dt as Real;
+        // the walls at the new time, then the particles (their backstop against them)
+        self.sys.place_solids(time);
         let moved = self.sys.move_particles(dt, false, step, time);
         if self.sys.setup.density.continuity() {
             // the density follows at the next `compute`, from the new velocities

@@ -13,6 +13,7 @@
 //! [`crate::geometry::Walls`].
 
 pub mod friction;
+pub mod moving_solids;
 pub mod no_slip_adami2012;
 pub mod no_slip_morris1997;
 pub mod particles_akinci2012;

@@ -82,6 +82,10 @@ pub struct BoundaryParticles {
     active: Vec<bool>,
     n_solids: usize,
     grid: CellGrid,
+    /// The query radius the grid's reach table is built for.
+    support: Real,
+    /// `soa` is kept ([`BoundaryParticles::enable_gather`]).
+    gather: bool,
     /// The positions by component, for [`CellGrid::gather_neighbors`].
     soa: SoaPositions,
 }
@@ -103,8 +107,13 @@ impl BoundaryParticles {
     ) -> Self {
         let s = super::sampling_cut_cell::sample(domain, obstacles, dx, layers, psi);
         let mut b = Self::new(s.x, s.psi, s.owner, cell, support);
-        b.n_solids = b.n_solids.max(1 + obstacles.len());
+        b.ensure_solids(1 + obstacles.len());
         b
+    }
+
+    /// Counts at least `n` solids (the domain walls and the obstacles, sampled or not).
+    pub fn ensure_solids(&mut self, n: usize) {
+        self.n_solids = self.n_solids.max(n);
     }
 
     /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid of cells
@@ -135,7 +144,34 @@ impl BoundaryParticles {
             active: vec![false; n],
             n_solids,
             grid,
+            support,
+            gather: false,
         }
+    }
+
+    /// Sets the samples to `x` (with `psi` and `owner`, the same order), sorted into the grid
+    /// again: `perm[k]` is then the index in `x` of the sample now at `k`. Used by moving
+    /// solids every step, from their samples in one fixed order (so the sorted order depends on
+    /// the positions only, not on the steps before). The grid's box stays: a sample outside it
+    /// is filed in a border cell and still found.
+    pub fn resort_from(&mut self, x: &[Vec3], psi: &[Real], owner: &[u16], perm: &mut Vec<u32>) {
+        self.grid.sort(x, perm);
+        self.grid.build_reach(self.support);
+        self.x.clear();
+        self.x.extend(perm.iter().map(|&i| x[i as usize]));
+        self.psi.clear();
+        self.psi.extend(perm.iter().map(|&i| psi[i as usize]));
+        self.owner.clear();
+        self.owner.extend(perm.iter().map(|&i| owner[i as usize]));
+        if self.gather {
+            self.soa.update(&self.x);
+        }
+    }
+
+    /// A grid over the box `lo`–`hi` instead of the samples' bounding box (for samples that
+    /// move); call [`BoundaryParticles::resort_from`] after it.
+    pub fn widen_grid(&mut self, lo: Vec3, hi: Vec3) {
+        self.grid = CellGrid::new(lo, hi, self.grid.cell_size());
     }
 
     /// Number of solids (the domain walls and every obstacle): one more than the largest owner.
@@ -165,6 +201,7 @@ impl BoundaryParticles {
     /// Keeps the positions by component too (12 B per sample), for
     /// [`BoundaryParticles::gather`].
     pub fn enable_gather(&mut self) {
+        self.gather = true;
         self.soa.update(&self.x);
     }
 
@@ -189,8 +226,9 @@ impl BoundaryParticles {
         }
     }
 
-    /// Sets every active sample's pressure from the fluid around it (Adami, Hu & Adams 2012, eq. 27,
-    /// for a wall at rest): `p_b = Σ_f (p_f + ρ_f g·(x_b − x_f)) W_bf / Σ_f W_bf`, 0 without
+    /// Sets every active sample's pressure from the fluid around it (Adami, Hu & Adams 2012,
+    /// eq. 27): `p_b = Σ_f (p_f + ρ_f (g − a_b)·(x_b − x_f)) W_bf / Σ_f W_bf`, `a_b` the sample's
+    /// acceleration (`a_wall`, a moving solid's; empty: at rest), 0 without
     /// fluid neighbours and clamped at 0 when the equation of state clamps; and `p_b/ρ_b²` with
     /// `ρ_b = EOS⁻¹(p_b)`. Each sample gathers over the cell-sorted fluid in grid order, so the
     /// result does not depend on the thread count. `soa` holds the fluid's sorted positions.
@@ -206,12 +244,13 @@ impl BoundaryParticles {
         x: &[Vec3],
         p: &[Real],
         rho: &[Real],
-        g: &Vec3,
+        (g, a_wall): (&Vec3, &[Vec3]),
         eos: &EosCoeffs,
     ) {
         let h = k.support();
         let (xb, active) = (&self.x, &self.active);
-        let (gx, gy, gz) = (Lanes::splat(g.x), Lanes::splat(g.y), Lanes::splat(g.z));
+        let splat = |g: &Vec3| (Lanes::splat(g.x), Lanes::splat(g.y), Lanes::splat(g.z));
+        let g_rest = splat(g);
         self.p
             .par_iter_mut()
             .zip(self.p_over_rho2.par_iter_mut())
@@ -222,6 +261,11 @@ impl BoundaryParticles {
                     return;
                 }
                 let xb = xb[b];
+                // a moving wall: g − a_w (Adami et al. 2012, eq. 27)
+                let (gx, gy, gz) = match a_wall.get(b) {
+                    Some(a) => splat(&(g - a)),
+                    None => g_rest,
+                };
                 fluid.gather_neighbors(soa, &xb, h, usize::MAX, nb);
                 // four fluid neighbours at a time; a padding lane lies far outside the support
                 let (mut ws, mut ps) = (Lanes::ZERO, Lanes::ZERO);
@@ -272,7 +316,8 @@ impl BoundaryParticles {
 /// The backstop behind the boundary particles: a fluid particle that has crossed a solid's
 /// surface (a domain face, an obstacle box or mesh), which the boundary pressure should prevent
 /// but a violent impact at the numerical speed of sound can force, is mirrored back inside and
-/// loses its velocity into the solid, as an inelastic (e = 0) wall would take it. Returns the
+/// loses its velocity into the solid (relative to a moving one), as an inelastic (e = 0) wall
+/// would take it. Returns the
 /// solid that caught it (0 the domain walls, `k + 1` obstacle `k`; the last one where it
 /// crossed several), for the per-solid counts in the run summary. Measured on `cases/damBreak`
 /// before it existed: 1–2 of 28 224 particles beyond the walls in 5 of 51 frames.
@@ -284,7 +329,12 @@ pub fn backstop(walls: &Walls, x: &mut Vec3, v: &mut Vec3) -> Option<usize> {
         if d < 0.0 {
             caught = Some(s);
             pos += n * (-2.0 * d);
-            let vn = vel.dot(&n);
+            // relative to the solid (a moving one carries the particle out with it)
+            let vn = if walls.poses.is_empty() {
+                vel.dot(&n)
+            } else {
+                (vel - walls.velocity_of(s, x)).dot(&n)
+            };
             if vn < 0.0 {
                 vel -= n * vn;
             }

@@ -7,7 +7,8 @@
 //! Two implicit solvers correct the velocities so that the fluid stays incompressible:
 //!
 //! * the **divergence-free solver**, at the start of the step: `Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij
-//!   + Σ_b ψ_b v_i·∇W_ib` with the current velocities is driven to zero by the stiffness
+//!   + Σ_b ψ_b (v_i − v_b)·∇W_ib` (`v_b` the velocity of a moving solid at the sample, 0 at
+//!   rest: the moving boundaries of Bender & Koschier 2017) with the current velocities is driven to zero by the stiffness
 //!   `κ^v_i = (Dρ_i/Dt)/Δt · α_i` (2015, Algorithm 3);
 //! * the **constant-density solver**, after the non-pressure forces gave `v* = v + Δt a`: the
 //!   predicted density `ρ*_i = ρ_i + Δt Dρ_i/Dt(v*)` is driven to ρ0 by
@@ -357,8 +358,9 @@ pub fn density_and_factors<K: KernelSet>(
     }
 }
 
-/// The velocity divergence term of every particle, `d_i = v_i·G_i − m Σ_j v_j·∇W_ij`
-/// (= `Σ_j m (v_i − v_j)·∇W_ij + Σ_b ψ_b v_i·∇W_ib`, `G_i` the gradient sum), turned by
+/// The velocity divergence term of every particle, `d_i = v_i·G_i − m Σ_j v_j·∇W_ij − w_i`
+/// (= `Σ_j m (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_b)·∇W_ib`, `G_i` the gradient sum, `w_i` of
+/// [`wall_divergence`], `vb_div`, empty for walls at rest), turned by
 /// `stiffness(i, d_i)` into `(Δκ_i/ρ_i, error_i)`; every error goes to `err`; returns the
 /// error sum and maximum (chunk order).
 #[allow(
@@ -369,7 +371,7 @@ fn sweep_stiffness(
     (nl, pair_gs, codec): (&NeighborLists, &[Vec<u16>], PairCodec),
     x: &[Vec3],
     v: &[Vec3],
-    gsum: &[Vec3],
+    (gsum, vb_div): (&[Vec3], &[Real]),
     q: &mut [Real],
     err: &mut [Real],
     parts: &mut Vec<(f64, f64)>,
@@ -391,7 +393,11 @@ fn sweep_stiffness(
                 lists.for_each_with(l, gs, |j, g| {
                     s += v[j].dot(&(xi - x[j])) * codec.decode(g);
                 });
-                let d = v[i].dot(&gsum[i]) - s;
+                let mut d = v[i].dot(&gsum[i]) - s;
+                if let Some(w) = vb_div.get(i) {
+                    // a moving wall: the relative velocity v_i − v_b against its samples
+                    d -= w;
+                }
                 let (qi, e) = stiffness(i, d);
                 *ql = qi;
                 errs[l] = e;
@@ -474,6 +480,32 @@ pub struct System<'a> {
     pub rho: &'a [Real],
     /// ρ0 [kg/m³].
     pub rho0: Real,
+    /// `Σ_b ψ_b v_b·∇W_ib` of every particle ([`wall_divergence`]; empty: walls at rest).
+    pub vb_div: &'a [Real],
+}
+
+/// `w_i = Σ_b ψ_b v_b·∇W_ib` of every particle into `out`, from the samples' velocities `vb`
+/// (a moving solid's) and the cached pair factors of [`density_and_factors`]: the boundary
+/// part of the divergence against moving samples (Bender & Koschier 2017, moving boundaries).
+pub fn wall_divergence(
+    work: &Work,
+    bl: &NeighborLists,
+    (x, xb, vb): (&[Vec3], &[Vec3], &[Vec3]),
+    out: &mut Vec<Real>,
+) {
+    out.resize(x.len(), 0.0);
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+        let (Some(bc), Some(pb)) = (bl.chunks.get(c), work.pair_b.get(c)) else {
+            o.fill(0.0);
+            return;
+        };
+        for (l, ol) in o.iter_mut().enumerate() {
+            let xi = x[c * CHUNK + l];
+            let mut s: Real = 0.0;
+            bc.for_each_with(l, pb, |b, f| s += vb[b].dot(&(xi - xb[b])) * f);
+            *ol = s;
+        }
+    });
 }
 
 /// What a solve did: its iterations, the final average and largest error (fractions of ρ0),
@@ -519,7 +551,7 @@ impl System<'_> {
                 (self.nl, &work.pair_gs, work.codec),
                 self.x,
                 v,
-                &work.gsum,
+                (&work.gsum, self.vb_div),
                 &mut work.q,
                 &mut work.err,
                 &mut work.parts,
@@ -587,7 +619,8 @@ impl System<'_> {
         let lists = (self.nl, pair_gs.as_slice(), *codec);
         let mut it = 0;
         loop {
-            let (sum, worst) = sweep_stiffness(lists, self.x, v, gsum, q, err, parts, |i, d| {
+            let g = (gsum.as_slice(), self.vb_div);
+            let (sum, worst) = sweep_stiffness(lists, self.x, v, g, q, err, parts, |i, d| {
                 stiffness(i, d, alpha[i])
             });
             let (mean, worst) = (norm * sum, norm_worst * worst);
