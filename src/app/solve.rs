@@ -170,6 +170,22 @@ fn check_step(dt: f64, t: f64, end: f64, first: bool) -> Result<()> {
     }
 }
 
+/// The boundary samples as a `.vtu` (written atomically): `psi` and the owning `solid`.
+fn write_boundary(
+    path: &Path,
+    b: &crate::solver::boundary::particles_akinci2012::BoundaryParticles,
+) -> Result<()> {
+    write_particles_vtu(
+        path,
+        &b.x,
+        vec![
+            PointArray::Scalar("psi", b.psi.clone()),
+            PointArray::Int("solid", b.owner.iter().map(|&o| o as i32).collect()),
+        ],
+    )?;
+    Ok(())
+}
+
 /// Where a run starts: a time folder (restart) or a fresh seeding.
 struct Start {
     particles: ParticleSet,
@@ -280,6 +296,8 @@ struct Run {
     setup: Setup,
     stepper: Box<dyn Stepper>,
     writer: TimeFolderWriter,
+    /// The frames of the moving boundary samples (`None`: every solid at rest).
+    boundary_series: Option<Series>,
     objects: FunctionObjects,
     /// The run control in force: controlDict may change under a running case.
     ctl: Control,
@@ -340,19 +358,23 @@ impl Run {
         } = start;
         let n = particles.len();
         let mut stepper = new_stepper(setup.clone(), particles);
-        if let Some(b) = stepper.boundary() {
-            // the static boundary particles, their own file beside the fluid series
-            write_particles_vtu(
-                &case.dir.join("VTK").join("boundary.vtu"),
-                &b.x,
-                vec![
-                    PointArray::Scalar("psi", b.psi.clone()),
-                    PointArray::Int("solid", b.owner.iter().map(|&o| o as i32).collect()),
-                ],
-            )?;
-        }
         // the solids in prescribed motion where their laws have them at the start time
         stepper.place_solids(time);
+        if let Some(b) = stepper.boundary() {
+            // the boundary particles (at the start), their own file beside the fluid series
+            write_boundary(&case.dir.join("VTK").join("boundary.vtu"), b)?;
+        }
+        // moving solids: the samples in a series of their own, `VTK/boundary.pvd`
+        let boundary_series = match stepper.moving_solids() {
+            Some(_) if restarted => Some(Series::resume(
+                &case.dir.join("VTK"),
+                "boundary",
+                "vtu",
+                time,
+            )?),
+            Some(_) => Some(Series::new(&case.dir.join("VTK"), "boundary", "vtu")),
+            None => None,
+        };
         stepper.compute();
         let now = Instant::now();
         let mut run = Self {
@@ -360,6 +382,7 @@ impl Run {
             setup,
             stepper,
             writer,
+            boundary_series,
             objects,
             ctl: c.clone(),
             solid_names: std::iter::once("domain walls".to_string())
@@ -407,6 +430,12 @@ impl Run {
         let written = self.writer.write(&snap, fmt)?;
         if let Some(line) = &written.notice {
             self.progress.line(line);
+        }
+        if let (Some(series), Some(b)) = (self.boundary_series.as_mut(), self.stepper.boundary()) {
+            // the moved samples' frame, then the series' index (both written atomically)
+            let index = series.frames.iter().filter(|f| f.time < self.t).count();
+            write_boundary(&series.frame_path(index), b)?;
+            series.push(series.frame_name(index), self.t)?;
         }
         Ok(written.name)
     }

@@ -1,10 +1,12 @@
 //! The controlDict's function objects, sampled by the time loop: `probes` ([`probes`]),
-//! `forces` (`forces.rs`) and `interfaceHeight` (`interface_height.rs`). Each writes
+//! `forces` (`forces.rs`) and `interfaceHeight` (`interface_height.rs`), and the motion record
+//! of every moving obstacle (`motion.rs`). Each writes
 //! `postProcessing/<name>/<startTime>/` files through `record_file.rs`, in whole rows that
 //! reach the disk at the write times.
 
 mod forces;
 mod interface_height;
+mod motion;
 pub mod probes;
 mod record_file;
 
@@ -14,6 +16,7 @@ use crate::io::IoError;
 use crate::solver::Stepper;
 use forces::ForceFiles;
 use interface_height::HeightFile;
+use motion::MotionFile;
 use probes::ProbeSet;
 use record_file::RecordFile;
 use std::fs;
@@ -25,6 +28,8 @@ pub struct FunctionObjects {
     probes: Vec<ProbeSet>,
     forces: Vec<ForceFiles>,
     heights: Vec<HeightFile>,
+    /// `motion.dat` of every moving obstacle.
+    motions: Vec<MotionFile>,
     precision: usize,
 }
 
@@ -58,11 +63,17 @@ impl FunctionObjects {
             let dir = function_dir(case, &fo.name, start_name)?;
             heights.push(HeightFile::open(case, fo, &dir, extent)?);
         }
+        let mut motions = Vec::new();
+        for (k, m) in case.motions.iter().enumerate() {
+            let dir = function_dir(case, &m.name, start_name)?;
+            motions.push(MotionFile::open(k, &m.name, m.law.name(), &dir)?);
+        }
         Ok(Self {
             root: case.dir.join("postProcessing"),
             probes,
             forces,
             heights,
+            motions,
             precision: c.write_precision,
         })
     }
@@ -77,6 +88,9 @@ impl FunctionObjects {
         }
         for f in &mut self.forces {
             f.sample(stepper, t, step, prec)?;
+        }
+        for m in &mut self.motions {
+            m.sample(stepper, t, prec)?;
         }
         Ok(())
     }
@@ -104,6 +118,7 @@ impl FunctionObjects {
             all.push(&mut fo.moment);
         }
         all.extend(self.heights.iter_mut().map(|h| &mut h.w));
+        all.extend(self.motions.iter_mut().map(|m| &mut m.w));
         for w in all {
             f(w).map_err(|e| IoError::os(&w.path, e))?;
         }
@@ -120,7 +135,8 @@ pub fn remove_temporaries(case: &Case) {
         .iter()
         .map(|p| &p.name)
         .chain(c.forces.iter().map(|f| &f.name))
-        .chain(c.heights.iter().map(|h| &h.name));
+        .chain(c.heights.iter().map(|h| &h.name))
+        .chain(case.motions.iter().map(|m| &m.name));
     for name in names {
         let Ok(starts) = fs::read_dir(case.dir.join("postProcessing").join(name)) else {
             continue;
