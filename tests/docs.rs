@@ -240,6 +240,10 @@ fn case_format_documents_every_key_method_and_parameter() {
         );
         println!("{file:<20} {n:>3} family keys checked in the file's section");
     }
+    // the motion laws of geometryDict's obstacles
+    let motion = &sphwater::solver::motion::FAMILY;
+    let n = check_family(&lines, "system/geometryDict", motion, &mut missing);
+    println!("system/geometryDict  family `motion`: {n} entries checked");
 
     assert!(
         missing.is_empty(),

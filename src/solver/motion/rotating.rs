@@ -54,7 +54,7 @@ impl Rotating {
         omega: f64,
     ) -> Result<Self, (&'static str, String)> {
         let a = DVec3::from(axis);
-        if !(a.norm() > 1e-12) {
+        if a.norm().is_nan() || a.norm() <= 1e-12 {
             return Err(("axis", "the axis must be a non-zero vector".into()));
         }
         Ok(Self {
