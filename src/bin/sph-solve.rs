@@ -74,6 +74,11 @@ fn run(args: Args) -> Result<(), Box<sphwater::Error>> {
             "{}",
             sphwater::registry::markdown(sphwater::case::methods::SURFACE_FAMILIES)
         );
+        println!("\n## system/geometryDict (obstacles)");
+        print!(
+            "{}",
+            sphwater::registry::markdown(&[&sphwater::solver::motion::FAMILY])
+        );
         return Ok(());
     }
     let case = sphwater::app::case_dir(args.case, args.case_option)?;
