@@ -23,6 +23,9 @@ pub enum Error {
         /// What does not fit.
         msg: String,
     },
+    /// A big per-particle buffer could not be allocated (its size and the particle count).
+    #[error("memory: {0}")]
+    Memory(#[from] crate::memory::AllocError),
     /// Seeding produced no particle or otherwise the set-up cannot run.
     #[error("setup: {0}")]
     Setup(String),

@@ -24,6 +24,7 @@ pub mod geometry;
 pub mod io;
 pub mod kernel;
 pub mod math;
+pub mod memory;
 pub mod neighbors;
 pub mod particles;
 pub mod registry;

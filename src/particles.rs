@@ -6,6 +6,7 @@
 pub const MAX_PARTICLES: usize = 50_000_000;
 
 use crate::math::{Real, Vec3};
+use crate::memory::{reserve, AllocError};
 
 /// All per-particle state that a restart needs. Arrays are kept in cell-sorted order; `id`
 /// is the particle's stable identity across steps, writes and restarts.
@@ -46,6 +47,30 @@ impl ParticleSet {
         self.rho.push(rho0);
         self.p.push(0.0);
     }
+    /// Makes room for `len` particles in every attribute (`kappa`s too when `implicit`), or
+    /// names the bytes of all of them that could not be allocated.
+    pub fn try_reserve(&mut self, len: usize, implicit: bool) -> Result<(), AllocError> {
+        let per = 12 + 12 + 4 + 4 + 4 + if implicit { 8 } else { 0 };
+        let all = AllocError {
+            what: "the particle arrays",
+            bytes: len.saturating_mul(per),
+            particles: len,
+        };
+        let w = "the particle arrays";
+        let r = (|| {
+            reserve(&mut self.x, len, w, len)?;
+            reserve(&mut self.v, len, w, len)?;
+            reserve(&mut self.rho, len, w, len)?;
+            reserve(&mut self.p, len, w, len)?;
+            reserve(&mut self.id, len, w, len)?;
+            if implicit {
+                reserve(&mut self.kappa, len, w, len)?;
+                reserve(&mut self.kappa_v, len, w, len)?;
+            }
+            Ok(())
+        })();
+        r.map_err(|_: AllocError| all)
+    }
     /// Reorders every attribute so that new position `k` holds old particle `perm[k]`.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         permute(perm, &mut self.x, &mut scratch.v3);
@@ -77,6 +102,13 @@ pub struct PermuteScratch {
 }
 
 impl PermuteScratch {
+    /// Makes room for a permutation of `n` particles.
+    pub fn try_reserve(&mut self, n: usize) -> Result<(), AllocError> {
+        let w = "the sort's scratch arrays";
+        reserve(&mut self.v3, n, w, n)?;
+        reserve(&mut self.s, n, w, n)?;
+        reserve(&mut self.u, n, w, n)
+    }
     /// Bytes held by the buffers.
     pub fn memory_bytes(&self) -> usize {
         self.v3.capacity() * 12 + (self.s.capacity() + self.u.capacity()) * 4

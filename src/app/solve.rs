@@ -16,7 +16,7 @@ use crate::io::vtk::{write_particles_vtu, PointArray};
 use crate::particles::ParticleSet;
 use crate::solver::pressure_solver::SolverStats;
 use crate::solver::time_step::land_on;
-use crate::solver::{new_stepper, Setup, Stepper};
+use crate::solver::{try_new_stepper, Setup, Stepper};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -212,7 +212,7 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
             folders,
         });
     }
-    let particles = case.initial_particles(setup);
+    let (particles, dropped) = case.try_initial_particles(setup)?;
     if particles.is_empty() {
         return Err(Error::Setup(format!(
             "{}: seeding at particleSpacing {} m produced no particle: check the fluid blocks of system/geometryDict",
@@ -226,6 +226,9 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
         setup.spacing,
         setup.mass
     ));
+    for line in dropped_lines(case, &dropped) {
+        progress.line(&line);
+    }
     Ok(Start {
         particles,
         time: c.start_time,
@@ -234,6 +237,23 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
         name: time_name(c.start_time, c.time_precision),
         folders,
     })
+}
+
+/// One line per fluid block with lattice points that an obstacle holds (not seeded): the
+/// water that a block overlapping an obstacle does not get.
+fn dropped_lines(case: &Case, dropped: &[usize]) -> Vec<String> {
+    let blocks = &case.geometry.fluid;
+    blocks
+        .iter()
+        .zip(dropped)
+        .filter(|(_, &n)| n > 0)
+        .map(|(b, n)| {
+            format!(
+                "  fluid block '{}': {n} lattice points lie in an obstacle and were not seeded",
+                b.name
+            )
+        })
+        .collect()
 }
 
 /// The time folder writer of a run from `start`, with the particle series made whole at a
@@ -303,13 +323,17 @@ impl Run {
         let c = &case.control;
         let setup = case.solver_setup();
         let progress = Progress::new(1000, opts.quiet);
-        let start = start_state(case, &setup, &progress)?;
+        let mut start = start_state(case, &setup, &progress)?;
         if let Err((_, why)) = c.check_budget(start.time) {
             return Err(Error::Setup(format!(
                 "{}: {why}",
                 case.dir.join("system/controlDict").display()
             )));
         }
+        // the big buffers first: a case too big for the memory stops before writing anything
+        let particles = std::mem::take(&mut start.particles);
+        let n = particles.len();
+        let mut stepper = try_new_stepper(setup.clone(), particles)?;
         let (lo, hi) = (case.geometry.domain.min, case.geometry.domain.max);
         ff::write_box_mesh(&case.dir, lo, hi)?;
         let writer = folder_writer(case, &start, &progress)?;
@@ -319,14 +343,11 @@ impl Run {
             eprintln!("sph-solve: warning: {w}");
         }
         let Start {
-            particles,
             time,
             step,
             restarted,
             ..
         } = start;
-        let n = particles.len();
-        let mut stepper = new_stepper(setup.clone(), particles);
         if let Some(b) = stepper.boundary() {
             // the static boundary particles, their own file beside the fluid series
             write_particles_vtu(

@@ -91,9 +91,22 @@ impl Case {
     }
 
     /// The particles of a fresh start: the blocks seeded on the lattice, resting blocks in
-    /// their hydrostatic state.
+    /// their hydrostatic state. Panics when the memory runs out; the binaries use
+    /// [`Case::try_initial_particles`].
     pub fn initial_particles(&self, setup: &Setup) -> ParticleSet {
-        let (mut ps, block_of) = self.geometry.seed(setup.spacing, setup.rho0);
+        self.try_initial_particles(setup)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .0
+    }
+
+    /// [`Case::initial_particles`] with the particle arrays allocated fallibly, and per fluid
+    /// block the lattice points an obstacle took (no particle there).
+    pub fn try_initial_particles(
+        &self,
+        setup: &Setup,
+    ) -> Result<(ParticleSet, Vec<usize>), crate::memory::AllocError> {
+        let seeded = self.geometry.try_seed(setup.spacing, setup.rho0)?;
+        let (mut ps, block_of) = (seeded.particles, seeded.block_of);
         let cols = self.geometry.columns(self.physical.g);
         let index: Vec<u32> = {
             // block → column index, u32::MAX for blocks without a hydrostatic start
@@ -127,7 +140,7 @@ impl Case {
                 *x += pert.offset(id, setup.spacing);
             }
         }
-        ps
+        Ok((ps, seeded.dropped))
     }
 
     /// Reads every dictionary of the case in `dir`.

@@ -10,6 +10,6 @@ pub mod seeding;
 pub mod solids;
 pub mod trisurface;
 
-pub use seeding::{FluidBlock, Geometry, Perturbation};
+pub use seeding::{FluidBlock, Geometry, Perturbation, Seeding};
 pub use solids::{in_obstacle, Shape, Solid, Walls};
 pub use trisurface::TriSurface;

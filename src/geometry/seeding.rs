@@ -12,7 +12,8 @@
 
 use super::solids::{Shape, Solid};
 use crate::math::{vec3, Aabb, Real, Vec3};
-use crate::particles::ParticleSet;
+use crate::memory::{reserve, AllocError};
+use crate::particles::{ParticleSet, MAX_PARTICLES};
 
 /// Lattice index ranges `[lo, hi)` per axis, one per block (empty ranges for blocks outside).
 type IndexBox = [[usize; 2]; 3];
@@ -32,6 +33,17 @@ fn merge_ranges(ranges: impl Iterator<Item = [usize; 2]>, buf: &mut Vec<[usize; 
         }
     }
     buf.truncate(w);
+}
+
+/// What [`Geometry::try_seed`] made.
+#[derive(Debug, Clone)]
+pub struct Seeding {
+    /// The particles, ids 0..N−1 in lattice order.
+    pub particles: ParticleSet,
+    /// Each particle's block index.
+    pub block_of: Vec<u32>,
+    /// Per block: its lattice points that an obstacle holds (no particle seeded there).
+    pub dropped: Vec<usize>,
 }
 
 /// A named fluid block.
@@ -155,9 +167,29 @@ impl Geometry {
     /// holds each particle's block index. Only the points in the union of the blocks' bounding
     /// boxes are visited, still in lattice order, so the result is that of a sweep over the
     /// whole domain. Call [`Geometry::check_seeding`] first: this allocates what it seeds.
+    /// Panics when the memory runs out; the binaries use [`Geometry::try_seed`].
     pub fn seed(&self, dx: Real, rho0: Real) -> (ParticleSet, Vec<u32>) {
+        let s = self.try_seed(dx, rho0).unwrap_or_else(|e| panic!("{e}"));
+        (s.particles, s.block_of)
+    }
+
+    /// [`Geometry::seed`], with the particle arrays reserved at the estimate
+    /// ([`Geometry::estimate_particles`]) and grown by doubling past it, each allocation
+    /// fallible; also counts the lattice points of each block that an obstacle took.
+    pub fn try_seed(&self, dx: Real, rho0: Real) -> Result<Seeding, AllocError> {
         let mut set = ParticleSet::default();
         let mut block_of = Vec::new();
+        let mut dropped = vec![0usize; self.fluid.len()];
+        let estimate = self
+            .estimate_particles(dx)
+            .0
+            .ceil()
+            .min(MAX_PARTICLES as f64) as usize;
+        let room = |set: &mut ParticleSet, block_of: &mut Vec<u32>, want: usize| {
+            set.try_reserve(want, false)?;
+            reserve(block_of, want, "the particle arrays", want)
+        };
+        room(&mut set, &mut block_of, estimate)?;
         let d = &self.domain;
         let boxes = self.index_boxes(dx);
         let inside = |r: &[usize; 2], v: usize| r[0] <= v && v < r[1];
@@ -183,17 +215,27 @@ impl Geometry {
                                     .obstacles
                                     .iter()
                                     .any(|(_, o)| o.holds_lattice_point(&x, dx));
-                                if !in_solid {
-                                    set.push(x, self.fluid[bi].velocity, rho0);
-                                    block_of.push(bi as u32);
+                                if in_solid {
+                                    dropped[bi] += 1;
+                                    continue;
                                 }
+                                if set.len() == set.x.capacity() {
+                                    let want = 2 * set.len().max(1024);
+                                    room(&mut set, &mut block_of, want)?;
+                                }
+                                set.push(x, self.fluid[bi].velocity, rho0);
+                                block_of.push(bi as u32);
                             }
                         }
                     }
                 }
             }
         }
-        (set, block_of)
+        Ok(Seeding {
+            particles: set,
+            block_of,
+            dropped,
+        })
     }
 
     /// Height H of the tallest fluid block above the domain floor, along −g.

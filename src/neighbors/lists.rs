@@ -14,6 +14,7 @@
 //! neighbours as absolute `u32` indices instead; the choice is per chunk, so the inner loops
 //! have no per-entry branch. 2 bytes per pair instead of 4: ~66 B per particle less.
 
+use crate::memory::{reserve, AllocError};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -198,6 +199,30 @@ impl NeighborLists {
         self.chunk = chunk;
         self.chunks
             .resize_with(n.div_ceil(chunk), ChunkLists::default);
+    }
+    /// Prepares the chunks of `n` query particles and makes room in each for `per_particle`
+    /// neighbours a particle (the lists' expected size), so the first builds need not grow
+    /// them; an allocation the system refuses is an error naming the lists' bytes.
+    pub fn try_reserve(
+        &mut self,
+        n: usize,
+        chunk: usize,
+        per_particle: usize,
+        what: &'static str,
+    ) -> Result<(), AllocError> {
+        let all = AllocError {
+            what,
+            bytes: n.saturating_mul(per_particle * 2 + 4),
+            particles: n,
+        };
+        let chunks = n.div_ceil(chunk);
+        reserve(&mut self.chunks, chunks, what, n).map_err(|_| all.clone())?;
+        self.prepare(n, chunk);
+        for c in &mut self.chunks {
+            reserve(&mut c.near, chunk * per_particle, what, n).map_err(|_| all.clone())?;
+            reserve(&mut c.off, chunk + 1, what, n).map_err(|_| all.clone())?;
+        }
+        Ok(())
     }
     /// Calls `f(n, j)` for the neighbours `j` of particle `i`, `n` counting from 0.
     #[inline(always)]

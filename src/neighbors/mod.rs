@@ -564,6 +564,11 @@ impl CellGrid {
         out.len = n;
     }
 
+    /// Makes room for the per-particle sort buffer of `n` particles.
+    pub fn try_reserve(&mut self, n: usize) -> Result<(), crate::memory::AllocError> {
+        crate::memory::reserve(&mut self.cell_of, n, "the neighbour grid", n)
+    }
+
     /// Memory held by the grid \[bytes\].
     pub fn memory_bytes(&self) -> usize {
         (self.cell_start.capacity() + self.cell_of.capacity() + self.occ_start.capacity()) * 4
@@ -628,6 +633,13 @@ pub struct SoaPositions {
 }
 
 impl SoaPositions {
+    /// Makes room for `n` positions.
+    pub fn try_reserve(&mut self, n: usize) -> Result<(), crate::memory::AllocError> {
+        for a in [&mut self.x, &mut self.y, &mut self.z] {
+            crate::memory::reserve(a, n + LANES, "the sorted positions", n)?;
+        }
+        Ok(())
+    }
     /// Copies `positions` (after each sort).
     pub fn update(&mut self, positions: &[Vec3]) {
         for (a, dst) in [&mut self.x, &mut self.y, &mut self.z]

@@ -10,9 +10,10 @@
 
 use super::fluid_system::{delegate_to_system, FluidSystem};
 use super::pressure_solver::{dfsph_bender2017, PressureSolver, SolverStats};
-use super::{Setup, SolverError, Stepper, CELL_FRACTION};
+use super::{Setup, SolverError, Stepper, CELL_FRACTION, CHUNK};
 use crate::kernel::KernelSet;
 use crate::math::Real;
+use crate::memory::AllocError;
 use crate::particles::ParticleSet;
 use rayon::prelude::*;
 
@@ -31,33 +32,33 @@ impl<K: KernelSet> Dfsph<K> {
     /// A system over `particles`, with the κ warm start of a fresh start (κ = p/ρ of the
     /// initial, hydrostatic, pressure) unless the particles carry one; the one-pair-at-a-time
     /// loops want half-size grid cells.
-    pub fn new(setup: Setup, mut particles: ParticleSet) -> Self {
+    /// Fails when a per-particle buffer cannot be allocated.
+    pub fn new(setup: Setup, mut particles: ParticleSet) -> Result<Self, AllocError> {
         let PressureSolver::Dfsph(cfg) = setup.pressure_solver else {
             panic!("the DFSPH stepper needs pressureSolver dfsph");
         };
         let n = particles.len();
+        particles.try_reserve(n, true)?;
         if particles.kappa.len() != n {
             // a fresh start: κ = p/ρ of the initial (hydrostatic) pressure
-            particles.kappa = (0..n)
-                .map(|i| {
-                    let r = particles.rho[i];
-                    if r > 0.0 {
-                        particles.p[i] / r
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
+            particles.kappa.clear();
+            let (rho, p) = (&particles.rho, &particles.p);
+            let kappa = (0..n).map(|i| if rho[i] > 0.0 { p[i] / rho[i] } else { 0.0 });
+            particles.kappa.extend(kappa);
         }
         if particles.kappa_v.len() != n {
-            particles.kappa_v = vec![0.0; n];
+            particles.kappa_v.clear();
+            particles.kappa_v.resize(n, 0.0);
         }
-        Self {
-            sys: FluidSystem::new(setup, particles, CELL_FRACTION, false),
+        let sys = FluidSystem::new(setup, particles, CELL_FRACTION, false)?;
+        let mut work = dfsph_bender2017::Work::default();
+        work.try_reserve(n, CHUNK, sys.expected_neighbours())?;
+        Ok(Self {
+            sys,
             cfg,
-            work: dfsph_bender2017::Work::default(),
+            work,
             stats: SolverStats::default(),
-        }
+        })
     }
 
     /// Summation density, DFSPH factors and lists; the pressure `p = κ ρ` of the last solve.

@@ -11,9 +11,10 @@ use super::boundary::particles_akinci2012::BoundaryParticles;
 use super::boundary::wall_weight_harada2007::WallWeight;
 use super::boundary::{self, Boundary};
 use super::shifting::{self, Shifting};
-use super::{Setup, SolidLoad, SolverError, LOAD_COMPONENTS};
+use super::{Setup, SolidLoad, SolverError, CHUNK, LOAD_COMPONENTS};
 use crate::kernel::KernelSet;
 use crate::math::{Real, Vec3};
+use crate::memory::{reserve, AllocError};
 use crate::neighbors::{CellGrid, NeighborLists, SoaPositions};
 use crate::particles::{ParticleSet, PermuteScratch};
 use rayon::prelude::*;
@@ -59,13 +60,16 @@ pub struct FluidSystem<K: KernelSet> {
 
 impl<K: KernelSet> FluidSystem<K> {
     /// A system over `particles` whose grid cells are `cell_fraction` of the support wide;
-    /// `gather` prepares the boundary samples for the vector scan.
+    /// `gather` prepares the boundary samples for the vector scan. The per-particle buffers
+    /// are reserved at their expected size here ([`FluidSystem::reserve`]), so a case too big
+    /// for the memory stops before its first step with the buffer, its bytes and the particle
+    /// count.
     pub(super) fn new(
         setup: Setup,
         particles: ParticleSet,
         cell_fraction: Real,
         gather: bool,
-    ) -> Self {
+    ) -> Result<Self, AllocError> {
         let h = setup.h;
         let pad = Vec3::repeat(h);
         let cell = h * cell_fraction;
@@ -96,13 +100,13 @@ impl<K: KernelSet> FluidSystem<K> {
         if let Some(b) = bnd.as_mut().filter(|_| gather) {
             b.enable_gather();
         }
-        Self {
+        let mut sys = Self {
             k,
             setup,
             bnd,
             nl: NeighborLists::default(),
             bl: NeighborLists::default(),
-            acc: vec![Vec3::zeros(); particles.len()],
+            acc: Vec::new(),
             ps: particles,
             grid,
             soa: SoaPositions::default(),
@@ -118,7 +122,35 @@ impl<K: KernelSet> FluidSystem<K> {
             solid_v: Vec::new(),
             wall_active: Vec::new(),
             shift_work: Default::default(),
-        }
+        };
+        sys.reserve()?;
+        sys.acc.resize(sys.ps.len(), Vec3::zeros());
+        Ok(sys)
+    }
+
+    /// Expected fluid neighbours of a particle: the lattice points in the support's sphere,
+    /// `4/3 π (h/Δx)³` (33.5 at h = 2Δx).
+    pub(super) fn expected_neighbours(&self) -> usize {
+        let r = (self.setup.h / self.setup.spacing) as f64;
+        (4.0 / 3.0 * std::f64::consts::PI * r * r * r).ceil() as usize
+    }
+
+    /// Reserves the buffers that scale with the particles: the accelerations, the sort's
+    /// permutation and scratch, the sorted positions, `p/ρ²`, the grid's per-particle index and
+    /// the neighbour lists (fluid at their expected size, boundary their offsets).
+    fn reserve(&mut self) -> Result<(), AllocError> {
+        let n = self.ps.len();
+        reserve(&mut self.acc, n, "the accelerations", n)?;
+        reserve(&mut self.perm, n, "the sort's permutation", n)?;
+        self.scratch.try_reserve(n)?;
+        self.soa.try_reserve(n)?;
+        reserve(&mut self.p_over_rho2, n, "the pressures", n)?;
+        self.grid.try_reserve(n)?;
+        let k = self.expected_neighbours();
+        self.nl
+            .try_reserve(n, CHUNK, k, "the fluid neighbour lists")?;
+        self.bl
+            .try_reserve(n, CHUNK, 0, "the boundary neighbour lists")
     }
 
     /// Sorts the particles into cell order (every particle array permuted).

@@ -303,10 +303,20 @@ pub trait Stepper: Send {
 }
 
 /// Builds the stepper for the case's pressure solver and kernel (dispatched once here).
+/// Panics when the memory runs out; the binaries use [`try_new_stepper`].
 pub fn new_stepper(setup: Setup, particles: ParticleSet) -> Box<dyn Stepper> {
-    if setup.pressure_solver.implicit() {
-        crate::with_kernel!(setup.kernel, K => Box::new(dfsph::Dfsph::<K>::new(setup, particles)))
+    try_new_stepper(setup, particles).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// [`new_stepper`], with the per-particle buffers reserved fallibly: a case too big for the
+/// memory is an error naming the buffer, its bytes and the particle count.
+pub fn try_new_stepper(
+    setup: Setup,
+    particles: ParticleSet,
+) -> Result<Box<dyn Stepper>, crate::memory::AllocError> {
+    Ok(if setup.pressure_solver.implicit() {
+        crate::with_kernel!(setup.kernel, K => Box::new(dfsph::Dfsph::<K>::new(setup, particles)?))
     } else {
-        crate::with_kernel!(setup.kernel, K => Box::new(wcsph::Wcsph::<K>::new(setup, particles)))
-    }
+        crate::with_kernel!(setup.kernel, K => Box::new(wcsph::Wcsph::<K>::new(setup, particles)?))
+    })
 }

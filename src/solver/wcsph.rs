@@ -15,6 +15,7 @@ use super::pressure_solver::SolverStats;
 use super::{density_diffusion, eos, Setup, SolverError, Stepper, CHUNK, SCAN_CELL_FRACTION};
 use crate::kernel::KernelSet;
 use crate::math::{Lanes, Real, LANES};
+use crate::memory::{reserve, AllocError};
 use crate::neighbors::{separation, Gathered};
 use crate::particles::ParticleSet;
 use density_diffusion::DensityDiffusion;
@@ -33,14 +34,18 @@ pub struct Wcsph<K: KernelSet> {
 impl<K: KernelSet> Wcsph<K> {
     /// A system over `particles`; the vector scan wants grid cells of the support, and its
     /// continuity pass queries the boundary samples with the vector scan.
-    pub fn new(setup: Setup, mut particles: ParticleSet) -> Self {
+    /// Fails when a per-particle buffer cannot be allocated.
+    pub fn new(setup: Setup, mut particles: ParticleSet) -> Result<Self, AllocError> {
         particles.kappa.clear();
         particles.kappa_v.clear();
-        Self {
-            sys: FluidSystem::new(setup, particles, SCAN_CELL_FRACTION, true),
-            drho: Vec::new(),
+        let n = particles.len();
+        let mut drho = Vec::new();
+        reserve(&mut drho, n, "the density rates", n)?;
+        Ok(Self {
+            sys: FluidSystem::new(setup, particles, SCAN_CELL_FRACTION, true)?,
+            drho,
             pending_dt: 0.0,
-        }
+        })
     }
 
     fn density_and_pressure(&mut self) {

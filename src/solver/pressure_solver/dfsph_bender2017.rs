@@ -250,6 +250,36 @@ impl Work {
     }
 }
 
+impl Work {
+    /// Reserves the per-particle buffers of `n` particles and the pair factors at
+    /// `per_particle` fluid neighbours each, in chunks of `chunk`.
+    pub fn try_reserve(
+        &mut self,
+        n: usize,
+        chunk: usize,
+        per_particle: usize,
+    ) -> Result<(), crate::memory::AllocError> {
+        use crate::memory::reserve;
+        let w = "the DFSPH solver's arrays";
+        reserve(&mut self.alpha, n, w, n)?;
+        reserve(&mut self.gsum, n, w, n)?;
+        reserve(&mut self.gb, n, w, n)?;
+        reserve(&mut self.q, n, w, n)?;
+        reserve(&mut self.err, n, w, n)?;
+        let chunks = n.div_ceil(chunk);
+        let pairs = "the DFSPH pair factors";
+        reserve(&mut self.pair_gs, chunks, pairs, n)?;
+        self.pair_gs.resize_with(chunks, Vec::new);
+        for c in &mut self.pair_gs {
+            reserve(c, chunk * per_particle, pairs, n).map_err(|e| crate::memory::AllocError {
+                bytes: n.saturating_mul(per_particle * 2),
+                ..e
+            })?;
+        }
+        Ok(())
+    }
+}
+
 /// Summation density `ρ_i = Σ_j m W_ij + Σ_b ψ_b W_ib`, the gradient sums and the factors α_i
 /// of every particle, and the fluid and boundary neighbour lists, in one pass over the grid;
 /// then the boundary samples' extrapolation weights ([`WallPressure::prepare`]).
