@@ -171,3 +171,126 @@ fn stl_vertices_spelled_minus_zero_weld_with_zero() {
     println!("box with -0 on half its facets: volume {v} (expected 1)");
     assert!((v - 1.0).abs() < 1e-12, "volume {v}");
 }
+
+/// The surface of the box `[lo, hi]` (outward triangles).
+fn box_surface(lo: [f64; 3], hi: [f64; 3]) -> sphwater::geometry::TriSurface {
+    let corner = |i: usize| [0, 1, 2].map(|k| if (i >> k) & 1 == 1 { hi[k] } else { lo[k] });
+    let tris = vec![
+        [0, 2, 3],
+        [0, 3, 1],
+        [4, 5, 7],
+        [4, 7, 6],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 6, 7],
+        [2, 7, 3],
+        [0, 4, 6],
+        [0, 6, 2],
+        [1, 3, 7],
+        [1, 7, 5],
+    ];
+    let path = std::path::Path::new("constant/triSurface/box.stl");
+    sphwater::geometry::TriSurface::new(path, (0..8).map(corner).collect(), tris)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Reliability v3, item 7: a closed mesh whose faces lie exactly on lattice planes seeds the
+/// particles of the same `type box`, as a fluid block and as an obstacle. On a face the
+/// winding number's solid angle is undefined and rounding decided (the issue measured 1 682
+/// particles for the mesh, 1 710 for the box); the tie rule counts a point on the surface as
+/// inside, as the box's closed intervals do.
+#[test]
+fn mesh_faces_on_lattice_planes_seed_the_particles_of_the_same_box() {
+    use sphwater::geometry::{FluidBlock, Geometry, Shape, Solid};
+    use sphwater::math::{Aabb, Vec3};
+    use std::sync::Arc;
+    let dx = 0.01f32;
+    // the seeding's lattice coordinate (domain corner at 0): faces exactly through its points
+    let at = |i: i32| (i as f32 + 0.5) * dx;
+    let domain = Aabb {
+        min: Vec3::zeros(),
+        max: Vec3::repeat(0.3),
+    };
+    let block = |shape: Shape| FluidBlock {
+        name: "water".into(),
+        shape,
+        velocity: Vec3::zeros(),
+        hydrostatic: false,
+    };
+    let geometry = |fluid: Shape, obstacles: Vec<(String, Solid)>| Geometry {
+        domain,
+        fluid: vec![block(fluid)],
+        obstacles,
+        perturbation: None,
+    };
+    for (lo, hi) in [
+        ([2, 3, 4], [13, 11, 17]),
+        ([0, 0, 0], [9, 20, 6]),
+        ([5, 1, 7], [6, 28, 8]),
+    ] {
+        let bmin = Vec3::new(at(lo[0]), at(lo[1]), at(lo[2]));
+        let bmax = Vec3::new(at(hi[0]), at(hi[1]), at(hi[2]));
+        let aabb = Aabb {
+            min: bmin,
+            max: bmax,
+        };
+        let mesh = Arc::new(box_surface(
+            [0, 1, 2].map(|k| bmin[k] as f64),
+            [0, 1, 2].map(|k| bmax[k] as f64),
+        ));
+        let (m, _) = geometry(Shape::Mesh(mesh.clone()), vec![]).seed(dx, 1000.0);
+        let (b, _) = geometry(Shape::Box(aabb), vec![]).seed(dx, 1000.0);
+        let expected: usize = (0..3).map(|k| (hi[k] - lo[k] + 1) as usize).product();
+        println!(
+            "faces on lattice points {lo:?}..{hi:?}: mesh block {} particles, box {}, lattice count {expected}",
+            m.len(),
+            b.len()
+        );
+        assert_eq!(b.len(), expected);
+        assert_eq!(m.len(), b.len(), "the mesh block seeds the box's count");
+        assert!(m.x == b.x, "the mesh block seeds the box's particles");
+        // as an obstacle in a block filling the domain
+        let all = Shape::Box(domain);
+        let (m, _) = geometry(all.clone(), vec![("o".into(), Solid::Mesh(mesh))]).seed(dx, 1000.0);
+        let (b, _) = geometry(all, vec![("o".into(), Solid::Box(aabb))]).seed(dx, 1000.0);
+        println!(
+            "  as an obstacle: {} fluid particles beside the mesh, {} beside the box",
+            m.len(),
+            b.len()
+        );
+        assert_eq!(
+            m.len(),
+            b.len(),
+            "the mesh obstacle keeps out the box's count"
+        );
+        assert!(
+            m.x == b.x,
+            "the mesh obstacle keeps out the box's lattice points"
+        );
+    }
+}
+
+/// Reliability v3, item 7: a closed mesh whose vertices all lie in one plane (a sheet with a
+/// front and a back) encloses no volume; it is an error naming the file, not a block of one
+/// particle.
+#[test]
+fn a_zero_volume_closed_mesh_is_an_error_naming_the_file() {
+    let v = vec![
+        [0.1, 0.1, 0.05],
+        [0.2, 0.1, 0.05],
+        [0.2, 0.2, 0.05],
+        [0.1, 0.2, 0.05],
+    ];
+    // the square's two triangles, and two facing the other way across the other diagonal
+    let t = vec![[0, 1, 2], [0, 2, 3], [1, 0, 3], [1, 3, 2]];
+    let path = std::path::Path::new("constant/triSurface/sheet.stl");
+    let e = sphwater::geometry::TriSurface::new(path, v, t)
+        .map(|s| format!("accepted, volume {}", s.signed_volume()))
+        .unwrap_or_else(|e| e.to_string());
+    println!("{e}");
+    assert!(
+        e.contains("constant/triSurface/sheet.stl"),
+        "names the file: {e}"
+    );
+    assert!(e.contains("encloses no volume"), "{e}");
+}

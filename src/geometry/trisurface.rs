@@ -8,7 +8,17 @@
 //! IEEE Trans. Biomed. Eng. 30(2): `tan(Ω/2) = a·(b × c) / (|a||b||c| + (a·b)|c| + (b·c)|a| +
 //! (c·a)|b|)` with `a, b, c` the corners relative to `p`. `w` is 1 inside a closed, outward-
 //! oriented surface and 0 outside, and degrades gracefully near small defects; a point is
-//! inside when `w > ½`. Files are read with the `stl_io` (ASCII and binary STL) and `tobj`
+//! inside when `w > ½`.
+//!
+//! Tie rule: a point on the surface is inside, as the boundary of a `type box` is (closed
+//! intervals). On a triangle's plane the solid angle is undefined (±2π within the triangle, its
+//! sign that of a rounding error: a lattice point on a face once counted inside or outside by
+//! chance), so a point whose triple product `a·(b × c)` is exactly zero and that lies in the
+//! closed triangle (orientation tests in the plane of the triangle's dominant normal axis) is on
+//! the surface. For faces on lattice planes the test is exact: corners and point share the
+//! coordinate across the face, so the triple product is exactly 0.
+//!
+//! Files are read with the `stl_io` (ASCII and binary STL) and `tobj`
 //! (OBJ) crates; a surface that is empty, open or non-manifold (an edge not shared by exactly
 //! two triangles) is an error naming the file.
 
@@ -54,6 +64,20 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 }
 fn norm(a: &[f64; 3]) -> f64 {
     dot(a, a).sqrt()
+}
+
+/// `true` when the origin, in the plane of the triangle with corners `a, b, c` (relative to
+/// it), lies inside the triangle or on its edges: the three 2-D orientations (the plane
+/// projected along the normal's largest component) share a sign or are zero.
+fn origin_in_closed_triangle(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> bool {
+    let n = cross(&sub(b, a), &sub(c, a));
+    let k = (0..3)
+        .max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
+        .unwrap_or(2);
+    let (u, v) = ((k + 1) % 3, (k + 2) % 3);
+    let o = |p: &[f64; 3], q: &[f64; 3]| p[u] * q[v] - p[v] * q[u];
+    let s = [o(a, b), o(b, c), o(c, a)];
+    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
 }
 
 impl TriSurface {
@@ -219,8 +243,20 @@ impl TriSurface {
                 max: Vec3::new(hi[0] as Real, hi[1] as Real, hi[2] as Real),
             },
         };
+        // a closed surface with no volume (all vertices in one plane: a sheet with a front and
+        // a back) bounds no solid; its inside test would seed the lattice points on its plane
+        let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+        let volume = s.signed_volume();
+        if volume.abs() <= 1e-9 * extent.powi(3) {
+            return Err(err(format!(
+                "the surface encloses no volume ({volume:e} m³ within a bounding box {} × {} × {} m): its vertices lie in one plane, or it is folded flat; a closed surface must bound a solid",
+                hi[0] - lo[0],
+                hi[1] - lo[1],
+                hi[2] - lo[2]
+            )));
+        }
         // inward-facing triangles give w = −1 inside: flip them once
-        if s.signed_volume() < 0.0 {
+        if volume < 0.0 {
             for t in &mut s.triangles {
                 t.swap(1, 2);
             }
@@ -245,26 +281,37 @@ impl TriSurface {
 
     /// The generalized winding number at `p`.
     pub fn winding_number(&self, p: &[f64; 3]) -> f64 {
+        self.winding(p).0
+    }
+
+    /// The generalized winding number at `p`, and whether `p` lies on a triangle (the tie
+    /// rule of the module's documentation).
+    fn winding(&self, p: &[f64; 3]) -> (f64, bool) {
         let mut sum = 0.0;
+        let mut on = false;
         for t in &self.triangles {
             let a = sub(&self.vertices[t[0] as usize], p);
             let b = sub(&self.vertices[t[1] as usize], p);
             let c = sub(&self.vertices[t[2] as usize], p);
             let (la, lb, lc) = (norm(&a), norm(&b), norm(&c));
             let num = dot(&a, &cross(&b, &c));
+            if num == 0.0 && !on {
+                on = origin_in_closed_triangle(&a, &b, &c);
+            }
             let den = la * lb * lc + dot(&a, &b) * lc + dot(&b, &c) * la + dot(&c, &a) * lb;
             sum += 2.0 * num.atan2(den);
         }
-        sum / (4.0 * std::f64::consts::PI)
+        (sum / (4.0 * std::f64::consts::PI), on)
     }
 
-    /// `true` when `x` lies inside the surface (`w > ½`).
+    /// `true` when `x` lies inside the surface (`w > ½`) or on it.
     pub fn contains(&self, x: &Vec3) -> bool {
         let b = &self.bounds;
         if (0..3).any(|k| x[k] < b.min[k] || x[k] > b.max[k]) {
             return false;
         }
-        self.winding_number(&[x.x as f64, x.y as f64, x.z as f64]) > 0.5
+        let (w, on) = self.winding(&[x.x as f64, x.y as f64, x.z as f64]);
+        on || w > 0.5
     }
 
     /// `true` when `x` lies inside the surface or within `margin` of it, approximately: the
