@@ -852,3 +852,60 @@ fn huge_numbers_are_echoed_short_and_spacing_range_is_named() {
         assert!(time_folders(&dir).is_empty(), "nothing written");
     }
 }
+
+/// Reliability v3, item 11: a fluid block's initial velocity of 1e20 m/s (its square overflows
+/// single precision, so the Courant step is 0 s) was reported as "time step is 0e0 s: check
+/// soundSpeed"; the message names the speed and the block it came from. 1e10 m/s (a finite
+/// step needing ~10¹² steps) names the same cause.
+#[test]
+fn an_absurd_initial_velocity_is_named_as_the_cause_of_the_step() {
+    for (u, shown) in [("1e20", "1e20"), ("1e10", "10000000000")] {
+        let (_t, dir) = copy_case("damBreak");
+        set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.02");
+        set_entry(
+            &dir.join("system/geometryDict"),
+            "fluid",
+            &format!(
+                "{{ column {{ type box; min (0 0 0); max (0.1461 0.292 $depth); velocity ({u} 0 0); }} }}"
+            ),
+        );
+        let (code, msg) = run("sph-solve", &dir);
+        assert_eq!(code, 1);
+        assert!(msg.contains("time step"), "{msg}");
+        assert!(
+            msg.contains("the largest particle speed is"),
+            "names the speed: {msg}"
+        );
+        assert!(
+            msg.contains(&format!(
+                "fluid block 'column' starts at velocity ({shown} 0 0) m/s"
+            )),
+            "names where it came from: {msg}"
+        );
+        assert!(
+            !msg.contains("check soundSpeed"),
+            "not the sound speed: {msg}"
+        );
+    }
+}
+
+/// Reliability v3, item 11: an obstacle given in mm in a case in m (damBreak's step as
+/// `(0 0 0)`–`(316 48 146)`) overlaps the domain, so it is not refused as outside it; its wall
+/// sampling is refused for its size (some 10⁸–10⁹ wall particles), and the message asks whether
+/// the geometry is in mm, naming the obstacle.
+#[test]
+fn an_obstacle_in_mm_asks_whether_the_geometry_is_in_mm() {
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.02");
+    set_entry(
+        &dir.join("system/geometryDict"),
+        "obstacles",
+        "{ step { type box; min (0 0 0); max (316 48 146); } }",
+    );
+    let (code, msg) = run("sph-solve", &dir);
+    assert_eq!(code, 1);
+    assert!(msg.contains("wall particles"), "{msg}");
+    assert!(msg.contains("obstacle 'step'"), "names the obstacle: {msg}");
+    assert!(msg.contains("is the geometry in mm"), "{msg}");
+    assert!(time_folders(&dir).is_empty());
+}

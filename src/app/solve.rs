@@ -136,7 +136,14 @@ fn modified(path: &Path) -> Option<std::time::SystemTime> {
 /// Refuses a step that cannot make progress: not a positive finite number, too small to change
 /// `t` in f64, or (at the first step of a run) so small that the run would need more than a
 /// billion steps, which a parameter far out of range (a speed of sound of 1e20 m/s) causes.
-fn check_step(dt: f64, t: f64, end: f64, first: bool) -> Result<()> {
+/// `cause` says what made the step that small ([`Run::step_cause`]).
+fn check_step(
+    dt: f64,
+    t: f64,
+    end: f64,
+    first: bool,
+    cause: impl FnOnce() -> String,
+) -> Result<()> {
     let why = if !(dt.is_finite() && dt > 0.0) {
         Some(format!("the time step is {dt:e} s"))
     } else if t + dt <= t {
@@ -152,10 +159,38 @@ fn check_step(dt: f64, t: f64, end: f64, first: bool) -> Result<()> {
         None
     };
     match why {
-        Some(w) => Err(Error::Setup(format!(
-            "{w}: check soundSpeed (or k) in system/sphDict and deltaT, maxDeltaT in system/controlDict"
-        ))),
+        Some(w) => Err(Error::Setup(format!("{w}: {}", cause()))),
         None => Ok(()),
+    }
+}
+
+/// Where the particles' velocities of a run's first step came from, for [`Run::step_cause`].
+fn speed_origin(case: &Case, restarted: bool, folder: &str) -> String {
+    if restarted {
+        return format!("the velocities read from time folder {folder} (lagrangian/*/U)");
+    }
+    let fastest = case
+        .geometry
+        .fluid
+        .iter()
+        .max_by(|a, b| a.velocity.norm().total_cmp(&b.velocity.norm()));
+    // single precision's shortest digits, in exponent form when long (`1e20`)
+    let show = |v: f32| {
+        if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            format!("{v:e}")
+        } else {
+            format!("{v}")
+        }
+    };
+    match fastest {
+        Some(b) if b.velocity.norm() > 0.0 => format!(
+            "fluid block '{}' starts at velocity ({} {} {}) m/s in system/geometryDict",
+            b.name,
+            show(b.velocity.x),
+            show(b.velocity.y),
+            show(b.velocity.z)
+        ),
+        _ => "the fluid blocks start at rest".into(),
     }
 }
 
@@ -308,6 +343,8 @@ struct Run {
     last_report: (Instant, u64),
     /// The implicit solver's counters at the last write.
     last_stats: (u64, u64, u64),
+    /// Where the velocities of the first step came from ([`speed_origin`]).
+    speed_origin: String,
 }
 
 fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
@@ -346,6 +383,7 @@ impl Run {
             time,
             step,
             restarted,
+            name: start_name,
             ..
         } = start;
         if let Some(b) = stepper.boundary() {
@@ -379,6 +417,7 @@ impl Run {
             loop_start: now,
             last_report: (now, step),
             last_stats: (0, 0, 0),
+            speed_origin: speed_origin(case, restarted, &start_name),
         };
         if !restarted {
             run.write(c.delta_t)?;
@@ -482,7 +521,8 @@ impl Run {
             self.warned = true;
             self.progress.line(&format!("Warning: deltaT {dt:.3e} s exceeds the stable step {stable:.3e} s (maxCo {}); consider adjustTimeStep yes", ctl.max_co));
         }
-        check_step(dt, t, end, step == self.step_start)?;
+        let first = step == self.step_start;
+        check_step(dt, t, end, first, || self.step_cause(v_max, a_max, first))?;
         // the next target time: a write time for adjustableRunTime, else the end time
         let mut target = end;
         if ctl.write_control == WriteControl::AdjustableRunTime {
@@ -495,6 +535,32 @@ impl Run {
         self.t = if lands { target } else { t + dt };
         self.stepper.compute();
         Ok(dt)
+    }
+
+    /// What limits a step refused by [`check_step`]: the particles' speed when its Courant
+    /// limit is the binding one (a speed of 1e20 m/s overflows single precision to inf and gives
+    /// a step of 0 s), with where the speeds came from at a run's first step; the acceleration
+    /// when its limit binds; else the parameters that set the step.
+    fn step_cause(&self, v_max: f64, a_max: f64, first: bool) -> String {
+        let l = &self.setup.limits;
+        let by_speed = l.max_co * l.spacing / (l.sound_speed + v_max);
+        let by_acc = 0.25 * (l.support / a_max).sqrt();
+        let origin = if first {
+            format!("; the speeds come from {}", self.speed_origin)
+        } else {
+            "; the flow became unstable".into()
+        };
+        if !v_max.is_finite() || (v_max > l.sound_speed && by_speed <= by_acc) {
+            format!(
+                "the largest particle speed is {v_max:.3e} m/s (a step moves a particle at most maxCo {} spacings){origin}",
+                l.max_co
+            )
+        } else if !a_max.is_finite() || (a_max > 0.0 && by_acc < by_speed) {
+            format!("the largest particle acceleration is {a_max:.3e} m/s²{origin}")
+        } else {
+            "check soundSpeed (or k) in system/sphDict and deltaT, maxDeltaT in system/controlDict"
+                .into()
+        }
     }
 
     /// Re-reads a changed controlDict (`runTimeModifiable`); one that cannot be used is

@@ -243,13 +243,32 @@ impl Geometry {
                 .sum::<f64>();
         let particles = solid_area * l / (dx as f64 * dx as f64);
         if points > MAX_WALL_LATTICE_POINTS || particles > MAX_SEED_PARTICLES {
+            // an obstacle many times the domain's size: most likely a length in mm
+            let size = |b: &Aabb| (0..3).map(|k| b.max[k] - b.min[k]).fold(0.0, Real::max);
+            let huge = self.obstacles.iter().find_map(|(name, o)| {
+                let b = match o {
+                    Solid::Box(b) => *b,
+                    Solid::Mesh(m) => m.bounds,
+                };
+                let v = |x: &Vec3| format!("({} {} {})", x.x, x.y, x.z);
+                (size(&b) > 10.0 * size(&self.domain)).then(|| {
+                    format!(
+                        "; obstacle '{name}' reaches from {} to {}, more than ten times the domain's size (from {} to {}): is the geometry in mm instead of m?",
+                        v(&b.min),
+                        v(&b.max),
+                        v(&self.domain.min),
+                        v(&self.domain.max)
+                    )
+                })
+            });
             return Err(format!(
                 "boundary akinci2012 at particleSpacing {dx} m would sample about {particles:.3e} \
                  wall particles from {points:.3e} lattice points of the domain of \
                  system/geometryDict; the limits are {MAX_SEED_PARTICLES:.0e} particles and \
                  {MAX_WALL_LATTICE_POINTS:.0e} lattice points (about 4 GB); expected a smaller \
                  domain, a coarser particleSpacing or boundary penalty (which needs no wall \
-                 particles)"
+                 particles){}",
+                huge.unwrap_or_default()
             ));
         }
         Ok(())
