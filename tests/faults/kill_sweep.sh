@@ -4,8 +4,19 @@
 # from outside, each followed by a restart whose outputs must be byte-identical to an
 # uninterrupted run. Prints one line per kill. Takes a few minutes on 2 cores.
 #   bash tests/faults/kill_sweep.sh [random kills, default 20]
+#
+# With --non-round: write times that are not round numbers (issue 28, Done means), SIGKILLs at
+# random instants in each of eight set-ups (WCSPH and DFSPH; writeControl timeStep with
+# writeInterval 7, and runTime with writeInterval 0.0013; compressed binary fields and plain
+# ascii), each restarted to the end and compared with that set-up's uninterrupted run: every
+# output byte-identical, and one VTU series entry per time folder.
+#   bash tests/faults/kill_sweep.sh --non-round [kills per set-up, default 4]
+# These sweeps are run by hand (a few minutes on 2 cores), not in CI.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+if [ "${1:-}" = "--non-round" ]; then
+    exec bash tests/faults/kill_sweep_non_round.sh "${2:-4}"
+fi
 kills=${1:-20}
 echo "== every rename as a kill point"
 SPHWATER_KILL_SWEEP=all cargo test --release --locked --test crash_safety \
