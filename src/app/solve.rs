@@ -16,7 +16,7 @@ use crate::io::vtk::{write_particles_vtu, PointArray};
 use crate::particles::ParticleSet;
 use crate::solver::pressure_solver::SolverStats;
 use crate::solver::time_step::land_on;
-use crate::solver::{new_stepper, Setup, Stepper};
+use crate::solver::{try_new_stepper, Setup, Stepper};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -147,7 +147,14 @@ fn modified(path: &Path) -> Option<std::time::SystemTime> {
 /// Refuses a step that cannot make progress: not a positive finite number, too small to change
 /// `t` in f64, or (at the first step of a run) so small that the run would need more than a
 /// billion steps, which a parameter far out of range (a speed of sound of 1e20 m/s) causes.
-fn check_step(dt: f64, t: f64, end: f64, first: bool) -> Result<()> {
+/// `cause` says what made the step that small ([`Run::step_cause`]).
+fn check_step(
+    dt: f64,
+    t: f64,
+    end: f64,
+    first: bool,
+    cause: impl FnOnce() -> String,
+) -> Result<()> {
     let why = if !(dt.is_finite() && dt > 0.0) {
         Some(format!("the time step is {dt:e} s"))
     } else if t + dt <= t {
@@ -163,9 +170,7 @@ fn check_step(dt: f64, t: f64, end: f64, first: bool) -> Result<()> {
         None
     };
     match why {
-        Some(w) => Err(Error::Setup(format!(
-            "{w}: check soundSpeed (or k) in system/sphDict and deltaT, maxDeltaT in system/controlDict"
-        ))),
+        Some(w) => Err(Error::Setup(format!("{w}: {}", cause()))),
         None => Ok(()),
     }
 }
@@ -184,6 +189,36 @@ fn write_boundary(
         ],
     )?;
     Ok(())
+}
+
+/// Where the particles' velocities of a run's first step came from, for [`Run::step_cause`].
+fn speed_origin(case: &Case, restarted: bool, folder: &str) -> String {
+    if restarted {
+        return format!("the velocities read from time folder {folder} (lagrangian/*/U)");
+    }
+    let fastest = case
+        .geometry
+        .fluid
+        .iter()
+        .max_by(|a, b| a.velocity.norm().total_cmp(&b.velocity.norm()));
+    // single precision's shortest digits, in exponent form when long (`1e20`)
+    let show = |v: f32| {
+        if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            format!("{v:e}")
+        } else {
+            format!("{v}")
+        }
+    };
+    match fastest {
+        Some(b) if b.velocity.norm() > 0.0 => format!(
+            "fluid block '{}' starts at velocity ({} {} {}) m/s in system/geometryDict",
+            b.name,
+            show(b.velocity.x),
+            show(b.velocity.y),
+            show(b.velocity.z)
+        ),
+        _ => "the fluid blocks start at rest".into(),
+    }
 }
 
 /// Where a run starts: a time folder (restart) or a fresh seeding.
@@ -239,7 +274,7 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
             folders,
         });
     }
-    let particles = case.initial_particles(setup);
+    let (particles, dropped) = case.try_initial_particles(setup)?;
     if particles.is_empty() {
         return Err(Error::Setup(format!(
             "{}: seeding at particleSpacing {} m produced no particle: check the fluid blocks of system/geometryDict",
@@ -253,6 +288,9 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
         setup.spacing,
         setup.mass
     ));
+    for line in dropped_lines(case, &dropped) {
+        progress.line(&line);
+    }
     Ok(Start {
         particles,
         time: c.start_time,
@@ -261,6 +299,23 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
         name: time_name(c.start_time, c.time_precision),
         folders,
     })
+}
+
+/// One line per fluid block with lattice points that an obstacle holds (not seeded): the
+/// water that a block overlapping an obstacle does not get.
+fn dropped_lines(case: &Case, dropped: &[usize]) -> Vec<String> {
+    let blocks = &case.geometry.fluid;
+    blocks
+        .iter()
+        .zip(dropped)
+        .filter(|(_, &n)| n > 0)
+        .map(|(b, n)| {
+            format!(
+                "  fluid block '{}': {n} lattice points lie in an obstacle and were not seeded",
+                b.name
+            )
+        })
+        .collect()
 }
 
 /// The time folder writer of a run from `start`, with the particle series made whole at a
@@ -319,6 +374,8 @@ struct Run {
     last_stats: (u64, u64, u64),
     /// Names of the solids for the summary: the domain walls, then the obstacles.
     solid_names: Vec<String>,
+    /// Where the velocities of the first step came from ([`speed_origin`]).
+    speed_origin: String,
 }
 
 fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
@@ -334,13 +391,17 @@ impl Run {
         let c = &case.control;
         let setup = case.solver_setup();
         let progress = Progress::new(1000, opts.quiet);
-        let start = start_state(case, &setup, &progress)?;
+        let mut start = start_state(case, &setup, &progress)?;
         if let Err((_, why)) = c.check_budget(start.time) {
             return Err(Error::Setup(format!(
                 "{}: {why}",
                 case.dir.join("system/controlDict").display()
             )));
         }
+        // the big buffers first: a case too big for the memory stops before writing anything
+        let particles = std::mem::take(&mut start.particles);
+        let n = particles.len();
+        let mut stepper = try_new_stepper(setup.clone(), particles)?;
         let (lo, hi) = (case.geometry.domain.min, case.geometry.domain.max);
         ff::write_box_mesh(&case.dir, lo, hi)?;
         let writer = folder_writer(case, &start, &progress)?;
@@ -350,14 +411,12 @@ impl Run {
             eprintln!("sph-solve: warning: {w}");
         }
         let Start {
-            particles,
             time,
             step,
             restarted,
+            name: start_name,
             ..
         } = start;
-        let n = particles.len();
-        let mut stepper = new_stepper(setup.clone(), particles);
         // the solids in prescribed motion where their laws have them at the start time
         stepper.place_solids(time);
         if let Some(b) = stepper.boundary() {
@@ -399,6 +458,7 @@ impl Run {
             loop_start: now,
             last_report: (now, step),
             last_stats: (0, 0, 0),
+            speed_origin: speed_origin(case, restarted, &start_name),
         };
         if !restarted {
             run.write(c.delta_t)?;
@@ -508,7 +568,8 @@ impl Run {
             self.warned = true;
             self.progress.line(&format!("Warning: deltaT {dt:.3e} s exceeds the stable step {stable:.3e} s (maxCo {}); consider adjustTimeStep yes", ctl.max_co));
         }
-        check_step(dt, t, end, step == self.step_start)?;
+        let first = step == self.step_start;
+        check_step(dt, t, end, first, || self.step_cause(v_max, a_max, first))?;
         // the next target time: a write time for adjustableRunTime, else the end time
         let mut target = end;
         if ctl.write_control == WriteControl::AdjustableRunTime {
@@ -522,6 +583,32 @@ impl Run {
         self.t = t_new;
         self.stepper.compute();
         Ok(dt)
+    }
+
+    /// What limits a step refused by [`check_step`]: the particles' speed when its Courant
+    /// limit is the binding one (a speed of 1e20 m/s overflows single precision to inf and gives
+    /// a step of 0 s), with where the speeds came from at a run's first step; the acceleration
+    /// when its limit binds; else the parameters that set the step.
+    fn step_cause(&self, v_max: f64, a_max: f64, first: bool) -> String {
+        let l = &self.setup.limits;
+        let by_speed = l.max_co * l.spacing / (l.sound_speed + v_max);
+        let by_acc = 0.25 * (l.support / a_max).sqrt();
+        let origin = if first {
+            format!("; the speeds come from {}", self.speed_origin)
+        } else {
+            "; the flow became unstable".into()
+        };
+        if !v_max.is_finite() || (v_max > l.sound_speed && by_speed <= by_acc) {
+            format!(
+                "the largest particle speed is {v_max:.3e} m/s (a step moves a particle at most maxCo {} spacings){origin}",
+                l.max_co
+            )
+        } else if !a_max.is_finite() || (a_max > 0.0 && by_acc < by_speed) {
+            format!("the largest particle acceleration is {a_max:.3e} m/s²{origin}")
+        } else {
+            "check soundSpeed (or k) in system/sphDict and deltaT, maxDeltaT in system/controlDict"
+                .into()
+        }
     }
 
     /// Re-reads a changed controlDict (`runTimeModifiable`); one that cannot be used is

@@ -14,6 +14,6 @@ pub mod signed_distance_baerentzen2005;
 pub mod solids;
 pub mod trisurface;
 
-pub use seeding::{FluidBlock, Geometry, Perturbation};
+pub use seeding::{FluidBlock, Geometry, Perturbation, Seeding};
 pub use solids::{in_obstacle, lattice_units, Shape, Solid, WallPose, Walls};
 pub use trisurface::TriSurface;
