@@ -401,7 +401,7 @@ fn bad_motion_input_names_file_and_line() {
     // a moving obstacle needs boundary particles
     let (_t, dir) = column_case("wcsph", &b("type linear; velocity (0 1 0);"));
     set_entry(&dir.join("system/sphDict"), "boundary", "{ type penalty; }");
-    let e = Case::open(&dir).err().expect("refused").to_string();
+    let e = Case::open(&dir).expect_err("refused").to_string();
     println!("{e}");
     assert!(e.contains("geometryDict:") && e.contains("needs boundary akinci2012"));
 }
