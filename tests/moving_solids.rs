@@ -19,7 +19,7 @@ use common::*;
 use sphwater::case::Case;
 use sphwater::math::{Real, Vec3};
 use sphwater::solver::time_step::land_on;
-use sphwater::solver::{new_stepper, Stepper};
+use sphwater::solver::{new_stepper, Setup, Stepper};
 use std::path::{Path, PathBuf};
 
 /// The hydrostatic column (0.1 × 0.2 × 0.1 m of water at rest, Δx = 1 cm, in a 0.1 × 0.3 × 0.1
@@ -49,7 +49,17 @@ fn column_case(solver: &str, obstacles: &str) -> (tempfile::TempDir, PathBuf) {
 /// `sph-solve` does); returns the stepper and its time.
 fn run_to(dir: &Path, end: f64) -> (Box<dyn Stepper>, f64) {
     let case = Case::open(dir).expect("case");
-    let setup = case.solver_setup();
+    step_to(&case, case.solver_setup(), end, |_, _| {})
+}
+
+/// Steps `case` with `setup` from t = 0 to `end` at the stable step, calling `each` with the
+/// stepper and the time after every step; returns the stepper and the time reached.
+fn step_to(
+    case: &Case,
+    setup: Setup,
+    end: f64,
+    mut each: impl FnMut(&dyn Stepper, f64),
+) -> (Box<dyn Stepper>, f64) {
     let limits = setup.limits;
     let ps = case.initial_particles(&setup);
     let mut s = new_stepper(setup, ps);
@@ -64,6 +74,7 @@ fn run_to(dir: &Path, end: f64) -> (Box<dyn Stepper>, f64) {
         s.advance(dt, step, t_new).expect("stable");
         t = t_new;
         s.compute();
+        each(s.as_ref(), t);
     }
     (s, t)
 }
@@ -167,21 +178,8 @@ fn push_box(solver: &str, u: f64, end: f64) -> (f64, f64, u64) {
     let setup_case = Case::open(&dir).expect("case");
     let mut setup = setup_case.solver_setup();
     setup.loads = true;
-    let limits = setup.limits;
-    let ps = setup_case.initial_particles(&setup);
-    let mut s = new_stepper(setup, ps);
-    s.place_solids(0.0);
-    s.compute();
-    let (mut t, mut step) = (0.0f64, 0u64);
     let (mut drag, mut dp, mut n) = (0.0, 0.0, 0);
-    while t < end * (1.0 - 1e-9) {
-        let (v, a) = s.extremes();
-        let (dt, lands) = land_on(t, end, limits.stable_dt(v, a));
-        let t_new = if lands { end } else { t + dt };
-        step += 1;
-        s.advance(dt, step, t_new).expect("stable");
-        t = t_new;
-        s.compute();
+    let (s, _) = step_to(&setup_case, setup, end, |s, t| {
         if t > 0.5 * end {
             // the second half: after the start's pressure pulse has crossed the tank
             let l = &s.loads()[1];
@@ -192,7 +190,7 @@ fn push_box(solver: &str, u: f64, end: f64) -> (f64, f64, u64) {
             dp += (ahead.unwrap().0 - behind.unwrap().0) as f64;
             n += 1;
         }
-    }
+    });
     (
         drag / n as f64,
         dp / n as f64,

@@ -130,6 +130,22 @@ fn open_or_missing_surfaces_are_errors_naming_the_file() {
     );
 }
 
+/// A box's twelve outward triangles, by corner index (bit 0 x, bit 1 y, bit 2 z).
+const BOX_TRIANGLES: [[usize; 3]; 12] = [
+    [0, 2, 3],
+    [0, 3, 1],
+    [4, 5, 7],
+    [4, 7, 6],
+    [0, 1, 5],
+    [0, 5, 4],
+    [2, 6, 7],
+    [2, 7, 3],
+    [0, 4, 6],
+    [0, 6, 2],
+    [1, 3, 7],
+    [1, 7, 5],
+];
+
 /// Reliability v3, item 7: an STL whose exporter spells some zero coordinates `-0` is one
 /// closed box, welded by value (the bit-pattern weld split `-0` from `0` and refused the box
 /// as "open (a hole)").
@@ -137,21 +153,7 @@ fn open_or_missing_surfaces_are_errors_naming_the_file() {
 fn stl_vertices_spelled_minus_zero_weld_with_zero() {
     let t = tempfile::tempdir().unwrap();
     let corners = |i: usize| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64];
-    // the unit cube's twelve outward triangles, by corner index (bit 0 x, bit 1 y, bit 2 z)
-    let tris = [
-        [0, 2, 3],
-        [0, 3, 1],
-        [4, 5, 7],
-        [4, 7, 6],
-        [0, 1, 5],
-        [0, 5, 4],
-        [2, 6, 7],
-        [2, 7, 3],
-        [0, 4, 6],
-        [0, 6, 2],
-        [1, 3, 7],
-        [1, 7, 5],
-    ];
+    let tris = BOX_TRIANGLES;
     let mut stl = String::from("solid box\n");
     for (f, tri) in tris.iter().enumerate() {
         stl.push_str("  facet normal 0 0 0\n    outer loop\n");
@@ -186,20 +188,7 @@ fn stl_vertices_spelled_minus_zero_weld_with_zero() {
 /// The surface of the box `[lo, hi]` (outward triangles).
 fn box_surface(lo: [f64; 3], hi: [f64; 3]) -> sphwater::geometry::TriSurface {
     let corner = |i: usize| [0, 1, 2].map(|k| if (i >> k) & 1 == 1 { hi[k] } else { lo[k] });
-    let tris = vec![
-        [0, 2, 3],
-        [0, 3, 1],
-        [4, 5, 7],
-        [4, 7, 6],
-        [0, 1, 5],
-        [0, 5, 4],
-        [2, 6, 7],
-        [2, 7, 3],
-        [0, 4, 6],
-        [0, 6, 2],
-        [1, 3, 7],
-        [1, 7, 5],
-    ];
+    let tris = BOX_TRIANGLES.to_vec();
     let path = std::path::Path::new("constant/triSurface/box.stl");
     sphwater::geometry::TriSurface::new(path, (0..8).map(corner).collect(), tris)
         .unwrap_or_else(|e| panic!("{e}"))
