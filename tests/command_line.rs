@@ -130,3 +130,52 @@ fn dict_reads_another_sph_dict_and_a_missing_one_is_an_error() {
         "{se}"
     );
 }
+
+/// `sph-solve CASE | head -1`: once `head` has gone, the next line printed ends the process
+/// as it ends a Unix tool, by SIGPIPE, quietly (before: a panic on EPIPE, "failed printing to
+/// stdout", and exit 101). What it leaves is what a kill leaves: the restart finishes the
+/// case. `sph-surface` the same.
+#[test]
+fn a_closed_stdout_pipe_ends_the_run_quietly() {
+    use std::io::BufRead;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let (_t, dir) = copy_case("damBreak");
+    set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.02");
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "endTime", "0.05");
+    set_entry(&cd, "writeInterval", "0.002");
+    set_entry(&cd, "startFrom", "latestTime");
+    let first_line_then_close = |bin_name: &str, args: &[&std::ffi::OsStr]| {
+        let mut child = Command::new(bin(bin_name))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        // the reader is dropped here: the pipe has no reader any more
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        println!(
+            "{bin_name}: first line {line:?}, then status {:?}: {stderr}",
+            out.status
+        );
+        assert!(!stderr.contains("panicked"), "no panic: {stderr}");
+        assert!(stderr.is_empty(), "nothing on stderr: {stderr}");
+        out.status
+    };
+    let d = dir.as_os_str();
+    let status = first_line_then_close("sph-solve", &["--threads".as_ref(), "1".as_ref(), d]);
+    assert_eq!(status.signal(), Some(13), "ended by SIGPIPE");
+    let (code, _, _) = out("sph-solve", &["-q".as_ref(), d]);
+    assert_eq!(code, 0, "the restart finishes the case");
+    let status = first_line_then_close("sph-surface", &["--threads".as_ref(), "1".as_ref(), d]);
+    assert!(
+        status.signal() == Some(13) || status.success(),
+        "SIGPIPE or done: {status:?}"
+    );
+}

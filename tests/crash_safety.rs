@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{bin, copy_case, set_entry};
+use common::{bin, copy_case, outputs, probe_rows_whole, set_entry};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -54,75 +54,6 @@ fn spawn_until(dir: &Path, time: &str) -> std::process::Child {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     child
-}
-
-/// Every file under the case's time folders and VTK/, by relative path (postProcessing and
-/// the mesh are left out: probes restart in a folder of their own).
-fn outputs(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, p: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(p).unwrap().flatten() {
-            let path = e.path();
-            if path.is_dir() {
-                walk(root, &path, out);
-            } else {
-                let rel = path
-                    .strip_prefix(root)
-                    .unwrap()
-                    .to_string_lossy()
-                    .into_owned();
-                out.insert(rel, fs::read(&path).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    for e in fs::read_dir(dir).unwrap().flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let keep = name == "VTK" || sphwater::io::time_folder::parse_time_name(&name).is_some();
-        if keep || name.starts_with('.') {
-            if e.path().is_dir() {
-                walk(dir, &e.path(), &mut out);
-            } else {
-                out.insert(name, fs::read(e.path()).unwrap());
-            }
-        }
-    }
-    out
-}
-
-/// Every probe file holds its header and whole rows: a time and one value per probe.
-fn probe_rows_whole(dir: &Path) -> Result<usize, String> {
-    let mut rows = 0;
-    let root = dir.join("postProcessing/probes");
-    let Ok(starts) = fs::read_dir(&root) else {
-        return Ok(0);
-    };
-    for start in starts.flatten() {
-        for f in fs::read_dir(start.path()).unwrap().flatten() {
-            let name = f.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') {
-                return Err(format!("temporary probe file left: {}", f.path().display()));
-            }
-            let text = fs::read_to_string(f.path()).unwrap();
-            if !text.is_empty() && !text.ends_with('\n') {
-                return Err(format!("{} ends inside a row", f.path().display()));
-            }
-            for line in text.lines().filter(|l| !l.starts_with('#')) {
-                let values = if name == "U" {
-                    line.matches('(').count()
-                } else {
-                    line.split_whitespace().count() - 1
-                };
-                if values != 3 {
-                    return Err(format!(
-                        "{}: a row of {values} values: '{line}'",
-                        f.path().display()
-                    ));
-                }
-                rows += 1;
-            }
-        }
-    }
-    Ok(rows)
 }
 
 /// Kill after rename `n`, restart, compare. Returns `false` when the run had fewer renames.

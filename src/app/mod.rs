@@ -69,3 +69,15 @@ pub fn catch_file_size_limit() -> std::io::Result<()> {
     let seen = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGXFSZ, seen).map(|_| ())
 }
+
+/// A closed stdout or stderr pipe (`sph-solve CASE | head -1`) ends the process as it ends any
+/// Unix tool: silently, by SIGPIPE (status 141 in a shell). Rust starts a program with SIGPIPE
+/// ignored, so a print to a closed pipe fails with EPIPE, and the print macros panic on it.
+/// Ended there, a run leaves what a kill leaves: whole files under their names, temporaries
+/// the next start removes.
+pub fn end_on_closed_pipe() {
+    // SAFETY: setting a signal's disposition to its default installs no handler
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}

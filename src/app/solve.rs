@@ -13,6 +13,7 @@ use crate::io::foam_fields as ff;
 use crate::io::series::Series;
 use crate::io::time_folder::{self as tf, FolderFormat, Snapshot, TimeFolderWriter};
 use crate::io::vtk::{write_particles_vtu, PointArray};
+use crate::memory::{set_stage, Stage};
 use crate::particles::ParticleSet;
 use crate::solver::pressure_solver::SolverStats;
 use crate::solver::time_step::land_on;
@@ -183,9 +184,9 @@ fn write_boundary(
     write_particles_vtu(
         path,
         &b.x,
-        vec![
-            PointArray::Scalar("psi", b.psi.clone()),
-            PointArray::Int("solid", b.owner.iter().map(|&o| o as i32).collect()),
+        &[
+            PointArray::Scalar("psi", &b.psi),
+            PointArray::Labels("solid", &b.owner),
         ],
     )?;
     Ok(())
@@ -259,6 +260,7 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
     };
     if let Some((_, name)) = start_folder {
         let folder = case.dir.join(&name);
+        set_stage(Stage::ReadingFields, 0);
         let (particles, time, step) = tf::read_state(&folder, cloud)?;
         tf::check_state_fits(&folder, setup.spacing, setup.mass)?;
         progress.line(&format!(
@@ -274,6 +276,7 @@ fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start>
             folders,
         });
     }
+    set_stage(Stage::Seeding, 0);
     let (particles, dropped) = case.try_initial_particles(setup)?;
     if particles.is_empty() {
         return Err(Error::Setup(format!(
@@ -401,7 +404,9 @@ impl Run {
         // the big buffers first: a case too big for the memory stops before writing anything
         let particles = std::mem::take(&mut start.particles);
         let n = particles.len();
+        set_stage(Stage::SolverBuffers, n);
         let mut stepper = try_new_stepper(setup.clone(), particles)?;
+        set_stage(Stage::Writing, n);
         let (lo, hi) = (case.geometry.domain.min, case.geometry.domain.max);
         ff::write_box_mesh(&case.dir, lo, hi)?;
         let writer = folder_writer(case, &start, &progress)?;
@@ -434,6 +439,7 @@ impl Run {
             Some(_) => Some(Series::new(&case.dir.join("VTK"), "boundary", "vtu")),
             None => None,
         };
+        set_stage(Stage::Stepping, n);
         stepper.compute();
         let now = Instant::now();
         let mut run = Self {
@@ -473,6 +479,7 @@ impl Run {
 
     /// Writes the time folder of the current state, `dt` the last step; returns its name.
     fn write(&mut self, dt: f64) -> Result<String> {
+        set_stage(Stage::Writing, self.n);
         let st = self.stepper.setup();
         let snap = Snapshot {
             particles: self.stepper.particles(),
@@ -497,6 +504,7 @@ impl Run {
             write_boundary(&series.frame_path(index), b)?;
             series.push(series.frame_name(index), self.t)?;
         }
+        set_stage(Stage::Stepping, self.n);
         Ok(written.name)
     }
 

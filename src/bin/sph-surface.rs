@@ -91,7 +91,13 @@ struct Args {
     quiet: bool,
 }
 
+/// A failed allocation that is not fallible is one line naming its bytes and the stage, and
+/// exit status 1, not Rust's abort (`sphwater::memory`).
+#[global_allocator]
+static ALLOC: sphwater::memory::Backstop = sphwater::memory::Backstop::new("sph-surface");
+
 fn main() -> ExitCode {
+    sphwater::app::end_on_closed_pipe();
     let argv = sphwater::app::openfoam_args(
         std::env::args_os(),
         &["case", "help", "listTimes", "time", "latestTime", "dict"],

@@ -38,6 +38,15 @@ pub enum IoError {
         /// What was expected and what was found.
         msg: String,
     },
+    /// A buffer for reading the file could not be allocated.
+    #[error("{path}: {source}")]
+    Memory {
+        /// File concerned.
+        path: PathBuf,
+        /// The buffer, its bytes and the particles.
+        #[source]
+        source: crate::memory::AllocError,
+    },
     /// The VTK writer rejected the data.
     #[error("{path}: VTK writer: {msg}")]
     Vtk {
@@ -94,6 +103,10 @@ pub fn write_atomic_with(
     };
     let result = (|| {
         let file = fs::File::create(&tmp)?;
+        // held while the file is written, so that a cleaner tells a live writer's temporary
+        // from one a dead process left (remove_stale_temporaries); best effort: a file system
+        // without locks writes the same
+        let _ = file.lock();
         let mut w = io::BufWriter::with_capacity(1 << 20, file);
         f(&mut w)?;
         w.flush()?;
@@ -180,4 +193,55 @@ pub fn require_regular_file(path: &Path) -> Result<(), IoError> {
         line: 0,
         msg: format!("is {kind}: expected a field file (a regular file)"),
     })
+}
+
+/// Removes the temporaries in `dir` that writers of `prefix`'s files left when they died
+/// (`.PREFIX….PID.tmp`, written by [`write_atomic_with`]): one whose process is gone (no
+/// process `PID` on this machine), last written more than a minute ago and whose lock nobody
+/// holds. A live writer, here or on another machine sharing the folder, holds the lock of its
+/// temporary while it writes; the minute covers the moment between its creating the file and
+/// locking it (and clocks that differ between machines). A file where locks are not supported
+/// is left alone. Returns the names removed.
+pub fn remove_stale_temporaries(dir: &Path, prefix: &str) -> Vec<String> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let me = std::process::id();
+    let mut removed = Vec::new();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = name
+            .strip_prefix('.')
+            .filter(|n| n.starts_with(prefix))
+            .and_then(|n| n.strip_suffix(".tmp"))
+            .and_then(|n| n.rsplit_once('.'))
+            .and_then(|(_, pid)| pid.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let recent = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .map(|t| t.elapsed().map_or(true, |age| age.as_secs() < 60))
+            .unwrap_or(true);
+        if pid == me || recent || process_alive(pid) {
+            continue;
+        }
+        let stale = fs::File::open(e.path()).is_ok_and(|f| f.try_lock().is_ok());
+        if stale && fs::remove_file(e.path()).is_ok() {
+            removed.push(name);
+        }
+    }
+    removed.sort();
+    removed
+}
+
+/// Whether a process `pid` runs on this machine (`kill(pid, 0)`: no signal is sent).
+fn process_alive(pid: u32) -> bool {
+    let Ok(pid) = i32::try_from(pid) else {
+        return false;
+    };
+    // SAFETY: signal 0 only checks that the process exists and may be signalled
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
 }

@@ -91,9 +91,13 @@ impl<K: KernelSet> FluidSystem<K> {
             } => Some(WallWeight::new(&k, setup.mass, setup.spacing)),
             _ => None,
         };
+        let n = particles.len();
+        crate::memory::set_stage(crate::memory::Stage::BoundarySampling, n);
+        // the samples' buffers are fallible; their errors name the case's fluid particles
+        let of_case = |e: AllocError| AllocError { particles: n, ..e };
         let mut bnd = match setup.boundary {
-            Boundary::Particles { layers } if setup.motions.is_empty() => {
-                Some(BoundaryParticles::sample_solids(
+            Boundary::Particles { layers } if setup.motions.is_empty() => Some(
+                BoundaryParticles::sample_solids(
                     &setup.walls.domain,
                     &setup.walls.obstacles,
                     setup.spacing,
@@ -101,14 +105,18 @@ impl<K: KernelSet> FluidSystem<K> {
                     setup.mass,
                     cell,
                     h,
-                ))
+                )
+                .map_err(of_case)?,
+            ),
+            Boundary::Particles { layers } => {
+                Some(Self::moving_samples(&setup, layers, cell).map_err(of_case)?)
             }
-            Boundary::Particles { layers } => Some(Self::moving_samples(&setup, layers, cell)),
             _ => None,
         };
         if let Some(b) = bnd.as_mut().filter(|_| gather) {
-            b.enable_gather();
+            b.enable_gather().map_err(of_case)?;
         }
+        crate::memory::set_stage(crate::memory::Stage::SolverBuffers, n);
         let moving = bnd
             .as_ref()
             .filter(|_| !setup.motions.is_empty())
@@ -171,7 +179,11 @@ impl<K: KernelSet> FluidSystem<K> {
     /// The boundary samples of a case with moving solids ([`sample_with_motion`]), in a grid
     /// over the domain widened by the layers and the support, where the moving samples are
     /// sorted again every step.
-    fn moving_samples(setup: &Setup, layers: usize, cell: Real) -> BoundaryParticles {
+    fn moving_samples(
+        setup: &Setup,
+        layers: usize,
+        cell: Real,
+    ) -> Result<BoundaryParticles, AllocError> {
         let (walls, h) = (&setup.walls, setup.h);
         let moving: Vec<bool> = (0..walls.obstacles.len())
             .map(|k| setup.motions.iter().any(|m| m.obstacle == k))
@@ -183,14 +195,14 @@ impl<K: KernelSet> FluidSystem<K> {
             setup.spacing,
             layers,
             setup.mass,
-        );
-        let mut b = BoundaryParticles::new(s.x, s.psi, s.owner, cell, h);
+        )?;
+        let mut b = BoundaryParticles::new(s.x, s.psi, s.owner, cell, h)?;
         b.ensure_solids(1 + walls.obstacles.len());
         let pad = Vec3::repeat(h + (layers + 1) as Real * setup.spacing);
         b.widen_grid(walls.domain.min - pad, walls.domain.max + pad);
         let (x, psi, owner) = (b.x.clone(), b.psi.clone(), b.owner.clone());
         b.resort_from(&x, &psi, &owner, &mut Vec::new());
-        b
+        Ok(b)
     }
 
     /// Places the moving solids at `t` (their samples, velocities and surfaces); nothing when

@@ -84,6 +84,7 @@ use rayon::prelude::*;
 use super::colour_field::Splat;
 use super::eigen3::sym_eigen3;
 use crate::math::{Mat3, Real, Vec3};
+use crate::memory::{reserve, AllocError};
 use crate::neighbors::CellGrid;
 use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
 
@@ -264,7 +265,8 @@ pub struct Wpca {
 /// `deep` ([`super::interior::deep_particles`] with a radius ≥ r_i) get the isotropic kernel
 /// `Σ̃ = k_s I` at their own position, what the sums of a full ball give, without the sums.
 /// Returns the splats and the per-particle diagnostics. Deterministic: every particle's sums run
-/// over its neighbours in the grid's fixed order.
+/// over its neighbours in the grid's fixed order. The per-particle buffers (the kernels and
+/// their diagnostics, ~200 bytes a particle at the peak) are allocated fallibly.
 pub fn anisotropic_splats(
     x: &[Vec3],
     vol: &[Real],
@@ -272,7 +274,9 @@ pub fn anisotropic_splats(
     grid: &CellGrid,
     h: Real,
     p: &YuTurk2010,
-) -> (Vec<Splat>, Vec<Wpca>) {
+) -> Result<(Vec<Splat>, Vec<Wpca>), AllocError> {
+    let n = x.len();
+    let what = "the surface's anisotropic kernels";
     let ri = p.neighbourhood_radius(h);
     let inv_ri = 1.0 / ri;
     let sigma_full = 0.15 * ri * ri;
@@ -282,15 +286,20 @@ pub fn anisotropic_splats(
     let inv_full = 1.0 / (2.0 * std::f64::consts::PI as Real / 3.0 * ri * ri * ri);
     let soa = Soa::new(x, [vol.to_vec()]);
 
-    let mut first: Vec<(Vec3, Splat, Wpca)> = (0..x.len())
-        .into_par_iter()
-        .map(|i| {
-            let xi = x[i];
-            if deep[i] {
-                // deep in the water: the WPCA of a full ball is the isotropic kernel at x_i
-                let st = [p.ks; 3];
-                return (
-                    xi,
+    // the outputs, and the smoothed centres the μ pass reads: three arrays filled in place
+    let (mut centres, mut splats, mut wpca) = (Vec::new(), Vec::new(), Vec::new());
+    reserve(&mut centres, n, what, n)?;
+    reserve(&mut splats, n, what, n)?;
+    reserve(&mut wpca, n, what, n)?;
+    let mut out = (centres, (splats, wpca));
+    out.par_extend((0..x.len()).into_par_iter().map(|i| {
+        let xi = x[i];
+        if deep[i] {
+            // deep in the water: the WPCA of a full ball is the isotropic kernel at x_i
+            let st = [p.ks; 3];
+            return (
+                xi,
+                (
                     splat_from(xi, &Mat3::identity(), st, h, vol[i]),
                     Wpca {
                         neighbours: u32::MAX,
@@ -299,51 +308,53 @@ pub fn anisotropic_splats(
                         bias: Vec3::zeros(),
                         fill: 1.0,
                     },
-                );
-            }
-            let m = moments(&soa, grid, xi, ri, inv_ri3);
-            let (sw, swv, s1, s2) = (m.sw, m.swv, m.s1, m.s2);
-            // the particle itself is always inside its own ball
-            let count = m.count.saturating_sub(1);
-            let mean = s1 / sw;
-            let centre = xi + mean * p.lambda;
-            // the part of the smoothing shift a uniform half-space explains (module doc)
-            let m = mean.norm();
-            let bias = if m > 0.0 {
-                let b = half_space_bias((swv * inv_full) as f64) as Real * ri;
-                mean * (p.lambda * b.min(m) / m)
-            } else {
-                Vec3::zeros()
-            };
-            let c = Mat3::new(
-                s2[0] / sw - mean.x * mean.x,
-                s2[3] / sw - mean.x * mean.y,
-                s2[4] / sw - mean.x * mean.z,
-                s2[3] / sw - mean.x * mean.y,
-                s2[1] / sw - mean.y * mean.y,
-                s2[5] / sw - mean.y * mean.z,
-                s2[4] / sw - mean.x * mean.z,
-                s2[5] / sw - mean.y * mean.z,
-                s2[2] / sw - mean.z * mean.z,
+                ),
             );
-            let e = sym_eigen3(&c);
-            let sigma = e.values;
-            let (st, r) = if count as usize > p.neps && sigma[0] > 0.0 {
-                let floor = sigma[0] / p.kr;
-                (
-                    [
-                        scale * sigma[0],
-                        scale * sigma[1].max(floor),
-                        scale * sigma[2].max(floor),
-                    ],
-                    e.vectors,
-                )
-            } else {
-                ([p.kn; 3], Mat3::identity())
-            };
-            let splat = splat_from(centre, &r, st, h, vol[i]);
+        }
+        let m = moments(&soa, grid, xi, ri, inv_ri3);
+        let (sw, swv, s1, s2) = (m.sw, m.swv, m.s1, m.s2);
+        // the particle itself is always inside its own ball
+        let count = m.count.saturating_sub(1);
+        let mean = s1 / sw;
+        let centre = xi + mean * p.lambda;
+        // the part of the smoothing shift a uniform half-space explains (module doc)
+        let m = mean.norm();
+        let bias = if m > 0.0 {
+            let b = half_space_bias((swv * inv_full) as f64) as Real * ri;
+            mean * (p.lambda * b.min(m) / m)
+        } else {
+            Vec3::zeros()
+        };
+        let c = Mat3::new(
+            s2[0] / sw - mean.x * mean.x,
+            s2[3] / sw - mean.x * mean.y,
+            s2[4] / sw - mean.x * mean.z,
+            s2[3] / sw - mean.x * mean.y,
+            s2[1] / sw - mean.y * mean.y,
+            s2[5] / sw - mean.y * mean.z,
+            s2[4] / sw - mean.x * mean.z,
+            s2[5] / sw - mean.y * mean.z,
+            s2[2] / sw - mean.z * mean.z,
+        );
+        let e = sym_eigen3(&c);
+        let sigma = e.values;
+        let (st, r) = if count as usize > p.neps && sigma[0] > 0.0 {
+            let floor = sigma[0] / p.kr;
             (
-                centre,
+                [
+                    scale * sigma[0],
+                    scale * sigma[1].max(floor),
+                    scale * sigma[2].max(floor),
+                ],
+                e.vectors,
+            )
+        } else {
+            ([p.kn; 3], Mat3::identity())
+        };
+        let splat = splat_from(centre, &r, st, h, vol[i]);
+        (
+            centre,
+            (
                 splat,
                 Wpca {
                     neighbours: count,
@@ -352,11 +363,12 @@ pub fn anisotropic_splats(
                     bias,
                     fill: swv * inv_full,
                 },
-            )
-        })
-        .collect();
+            ),
+        )
+    }));
+    let (centres, (mut splats, mut wpca)) = out;
     if p.volume_correction {
-        let b: Vec<Vec3> = first.iter().map(|f| f.2.bias).collect();
+        let b: Vec<Vec3> = wpca.iter().map(|w| w.bias).collect();
         let pb = Soa::new(
             x,
             [
@@ -369,7 +381,7 @@ pub fn anisotropic_splats(
         let smooth: Vec<Vec3> = (0..x.len())
             .into_par_iter()
             .map(|i| {
-                if first[i].2.fill > FILL_DEEP {
+                if wpca[i].fill > FILL_DEEP {
                     return Vec3::zeros();
                 }
                 let (sw, s1) = soft_max_mean(&pb, grid, x[i], ri, inv_ri3);
@@ -380,28 +392,24 @@ pub fn anisotropic_splats(
                 }
             })
             .collect();
-        first.iter_mut().zip(smooth).for_each(|(f, b)| f.2.bias = b);
+        wpca.iter_mut().zip(smooth).for_each(|(w, b)| w.bias = b);
     }
     if p.mu == 0.0 {
-        return first.into_iter().map(|(_, s, w)| (s, w)).unzip();
+        return Ok((splats, wpca));
     }
     // second (Taubin μ) pass with the same weights, applied to the once-smoothed centres
-    let c1: Vec<Vec3> = first.iter().map(|f| f.0).collect();
-    (0..x.len())
-        .into_par_iter()
-        .map(|i| {
-            let mut sw = 0.0 as Real;
-            let mut s1 = Vec3::zeros();
-            grid.for_each_neighbor(x, &x[i], ri, |j, _d, d2| {
-                let w = 1.0 - d2 * d2.sqrt() * inv_ri3;
-                sw += w;
-                s1 += (c1[j] - c1[i]) * w;
-            });
-            let (_, mut s, w) = first[i];
-            s.centre = c1[i] + s1 * (p.mu / sw);
-            (s, w)
-        })
-        .unzip()
+    let c1 = centres;
+    splats.par_iter_mut().enumerate().for_each(|(i, s)| {
+        let mut sw = 0.0 as Real;
+        let mut s1 = Vec3::zeros();
+        grid.for_each_neighbor(x, &x[i], ri, |j, _d, d2| {
+            let w = 1.0 - d2 * d2.sqrt() * inv_ri3;
+            sw += w;
+            s1 += (c1[j] - c1[i]) * w;
+        });
+        s.centre = c1[i] + s1 * (p.mu / sw);
+    });
+    Ok((splats, wpca))
 }
 
 /// Candidates tested at once in the neighbour sums: eight independent partial sums per

@@ -75,6 +75,7 @@ pub use postprocess::{PostProcess, Smoothing, Taubin1995};
 
 use crate::kernel::{KernelChoice, KernelSet};
 use crate::math::{Real, Vec3};
+use crate::memory::reserve;
 use crate::neighbors::CellGrid;
 use crate::registry::{Entry, Family};
 use colour_field::Splat;
@@ -272,6 +273,9 @@ pub enum SurfaceError {
     /// The grid would exceed the index range.
     #[error("grid too large: {0}")]
     TooLarge(String),
+    /// A per-particle buffer could not be allocated.
+    #[error("{0}")]
+    Memory(#[from] crate::memory::AllocError),
     /// A consistency check failed (a bug: please report).
     #[error("internal error: {0}")]
     Internal(String),
@@ -465,17 +469,25 @@ fn reconstruct_with<K: KernelSet>(
                 // deep particles have a full WPCA ball (r ≥ r_i) and kernels ≥ h inside the
                 // surface (r ≥ 2h), see `interior`
                 let r = ri.max(2.0 * h);
+                // the per-particle buffers, fallibly (the kernels' in anisotropic_splats)
+                let what = "the surface's sorted particles";
                 let mut grid = CellGrid::around(input.x, r * 0.5);
-                let mut perm = Vec::new();
+                let (mut perm, mut xs, mut vol) = (Vec::new(), Vec::new(), Vec::new());
+                grid.try_reserve(n)?;
+                reserve(&mut perm, n, what, n)?;
                 grid.sort(input.x, &mut perm);
-                let xs: Vec<Vec3> = perm.iter().map(|&p| input.x[p as usize]).collect();
-                let vol: Vec<Real> = perm
-                    .iter()
-                    .map(|&p| volume_of(p as usize))
-                    .collect::<Result<_, _>>()?;
+                reserve(&mut xs, n, what, n)?;
+                xs.extend(perm.iter().map(|&p| input.x[p as usize]));
+                reserve(&mut vol, n, what, n)?;
+                for &p in &perm {
+                    vol.push(volume_of(p as usize)?);
+                }
                 let vel = if want_vel {
                     let v = input.v.unwrap();
-                    Some(perm.iter().map(|&p| v[p as usize]).collect())
+                    let mut sorted = Vec::new();
+                    reserve(&mut sorted, n, what, n)?;
+                    sorted.extend(perm.iter().map(|&p| v[p as usize]));
+                    Some(sorted)
                 } else {
                     None
                 };
@@ -484,7 +496,7 @@ fn reconstruct_with<K: KernelSet>(
                 stats.t_neighbors = t0.elapsed().as_secs_f64();
                 let t1 = Instant::now();
                 let (s, wpca) =
-                    anisotropic_yu_turk2010::anisotropic_splats(&xs, &vol, &deep, &grid, h, yt);
+                    anisotropic_yu_turk2010::anisotropic_splats(&xs, &vol, &deep, &grid, h, yt)?;
                 stats.sparse_particles = wpca
                     .iter()
                     .filter(|w| w.neighbours as usize <= yt.neps)

@@ -9,7 +9,7 @@ use super::progress::Progress;
 use crate::case::surface_dict::SurfaceSettings;
 use crate::error::{Error, Result};
 use crate::io::series::Series;
-use crate::io::vtk::{flatten, write_mesh_vtp, PointArray};
+use crate::io::vtk::{write_mesh_vtp, PointArray};
 use crate::io::write_atomic_with;
 use crate::kernel::KernelSet;
 use crate::math::Real;
@@ -262,8 +262,11 @@ struct Job<'a> {
 
 impl Job<'_> {
     fn frame(&self, frame: &FrameSpec) -> Result<FrameTimes> {
+        use crate::memory::{set_stage, Stage};
         let t0 = std::time::Instant::now();
+        set_stage(Stage::ReadingFields, 0);
         let p = read_particles(frame, self.foreign)?;
+        set_stage(Stage::Surface, p.x.len());
         let read = t0.elapsed().as_secs_f64();
         let input = ParticleInput {
             x: &p.x,
@@ -278,6 +281,7 @@ impl Job<'_> {
                 source,
             })?;
         let t1 = std::time::Instant::now();
+        set_stage(Stage::WritingSurface, p.x.len());
         self.write(frame, &mesh)?;
         Ok(FrameTimes {
             index: frame.index,
@@ -295,12 +299,12 @@ impl Job<'_> {
             frame.time, self.method
         );
         if formats.vtp {
-            let mut arrays = vec![PointArray::Normals("Normals", flatten(&mesh.normals))];
+            let mut arrays = vec![PointArray::Normals("Normals", &mesh.normals)];
             if let Some(v) = &mesh.velocity {
-                arrays.push(PointArray::Vector("velocity", flatten(v)));
+                arrays.push(PointArray::Vector("velocity", v));
             }
             let path = self.vtp.frame_path(frame.index);
-            write_mesh_vtp(&path, &mesh.vertices, &mesh.triangles, arrays)?;
+            write_mesh_vtp(&path, &mesh.vertices, &mesh.triangles, &arrays)?;
         }
         if formats.ply {
             let path = self.ply.frame_path(frame.index);
@@ -336,6 +340,19 @@ fn surface_impl(dir: &Path, opts: &SurfaceOptions) -> Result<SurfaceSummary> {
         eprintln!("sph-surface: warning: {w}");
     }
     let frames = source.select(dir, &opts.times)?;
+    // what an earlier run that died while writing (a kill, the memory) left under temporary
+    // names: removed once its process is gone (a job array's live writers keep theirs)
+    for sub in ["VTK", "PLY", "OBJ"] {
+        let d = source.out_dir.join(sub);
+        for name in crate::io::remove_stale_temporaries(&d, &settings.name) {
+            if !opts.quiet {
+                println!(
+                    "Removed {} (left by an interrupted run)",
+                    d.join(name).display()
+                );
+            }
+        }
+    }
     let params = &settings.params;
     let method = match params.method {
         Method::Isotropic => "isotropic",

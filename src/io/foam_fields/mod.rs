@@ -32,6 +32,9 @@ pub use write::{
     write_box_mesh, write_field, write_positions, write_uniform_sph, write_uniform_time, FieldValue,
 };
 
+use crate::io::IoError;
+use crate::memory::{reserve, AllocError};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// `writeFormat` of the controlDict.
@@ -61,4 +64,59 @@ pub fn find_field(path: &Path) -> Option<PathBuf> {
     }
     let gz = stored_path(path, true);
     gz.is_file().then_some(gz)
+}
+
+/// Reads the rest of `file` (the field file `path`) into `bytes`, whose room is reserved
+/// fallibly at the file's size: a file too big for the memory is an [`IoError::Memory`] naming
+/// it, the bytes and the `particles` its header declares (0: not read yet).
+fn read_rest(
+    file: &mut std::fs::File,
+    path: &Path,
+    bytes: &mut Vec<u8>,
+    particles: usize,
+) -> Result<(), IoError> {
+    let len = file.metadata().map_err(|e| IoError::os(path, e))?.len();
+    reserve(bytes, len as usize, "the field file", particles).map_err(|e| memory(path, e))?;
+    // sized to the file, so the read does not grow the buffer (a file that grows meanwhile
+    // grows it as usual)
+    file.read_to_end(bytes).map_err(|e| IoError::os(path, e))?;
+    Ok(())
+}
+
+/// Appends to `buf` what `r` gives, up to `limit` bytes more, growing `buf` by doubling through
+/// fallible reservations (an [`IoError::Memory`] naming `path` and the `particles`); a read
+/// error is `read_err`'s.
+fn read_fallibly(
+    r: &mut impl Read,
+    limit: u64,
+    buf: &mut Vec<u8>,
+    path: &Path,
+    particles: usize,
+    read_err: impl Fn(std::io::Error) -> IoError,
+) -> Result<(), IoError> {
+    let mut r = r.take(limit);
+    let mut chunk = [0u8; 1 << 16];
+    loop {
+        let got = match r.read(&mut chunk) {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(read_err(e)),
+            Ok(0) => return Ok(()),
+            Ok(k) => k,
+        };
+        if buf.capacity() - buf.len() < got {
+            let want = (buf.len() + got)
+                .max(buf.len().saturating_mul(2))
+                .max(1 << 16);
+            reserve(buf, want, "the field file", particles).map_err(|e| memory(path, e))?;
+        }
+        buf.extend_from_slice(&chunk[..got]);
+    }
+}
+
+/// A reading buffer of `path` that could not be allocated.
+fn memory(path: &Path, source: AllocError) -> IoError {
+    IoError::Memory {
+        path: path.to_path_buf(),
+        source,
+    }
 }

@@ -6,8 +6,10 @@
 use super::find_field;
 use crate::io::IoError;
 use crate::math::{Real, Vec3};
-use std::io::Read;
+use elem::{Elem, Position};
 use std::path::{Path, PathBuf};
+
+mod elem;
 
 /// Labels are 32 bit in the `arch` sphwater writes (and in OpenFOAM's default build).
 const MAX_LABEL: u64 = i32::MAX as u64;
@@ -64,20 +66,39 @@ impl FieldFile {
     fn open(path: &Path) -> Result<Self, IoError> {
         let path = find_field(path).unwrap_or_else(|| path.to_path_buf());
         crate::io::require_regular_file(&path)?;
-        let raw = std::fs::read(&path).map_err(|e| IoError::os(&path, e))?;
+        let mut file = std::fs::File::open(&path).map_err(|e| IoError::os(&path, e))?;
+        let p = path.clone();
+        let os = |e| IoError::os(&p, e);
         let mut f = Self {
             path,
             bytes: Vec::new(),
             binary: false,
             body: 0,
         };
-        if f.path.extension().is_some_and(|e| e == "gz") {
+        if p.extension().is_some_and(|e| e == "gz") {
+            let mut raw = Vec::new();
+            super::read_rest(&mut file, &p, &mut raw, 0)?;
             f.inflate_bounded(&raw)?;
         } else {
-            f.bytes = raw;
+            // the header first: the particle count that a failed allocation names
+            super::read_fallibly(&mut file, PREFIX, &mut f.bytes, &p, 0, os)?;
+            if f.bytes.len() as u64 == PREFIX {
+                let n = f.declared();
+                super::read_rest(&mut file, &p, &mut f.bytes, n)?;
+            }
         }
         (f.binary, f.body) = f.header()?;
         Ok(f)
+    }
+
+    /// The list size the header in `bytes` declares; 0 when it cannot be read (yet).
+    fn declared(&mut self) -> usize {
+        let Ok(header) = self.header() else { return 0 };
+        (self.binary, self.body) = header;
+        match self.list_start() {
+            Ok(Body::List { n, .. } | Body::Uniform { n, .. }) => n,
+            _ => 0,
+        }
     }
 
     /// Inflates the gzip stream `raw` into `self.bytes`: first [`PREFIX`] bytes, enough for the
@@ -94,10 +115,9 @@ impl FieldFile {
         }
         };
         let mut dec = flate2::read::MultiGzDecoder::new(raw);
-        (&mut dec)
-            .take(PREFIX)
-            .read_to_end(&mut self.bytes)
-            .map_err(|e| gz_err(&self.path, e))?;
+        let path = self.path.clone();
+        let err = |e| gz_err(&path, e);
+        super::read_fallibly(&mut dec, PREFIX, &mut self.bytes, &path, 0, err)?;
         if (self.bytes.len() as u64) < PREFIX {
             return Ok(());
         }
@@ -108,10 +128,7 @@ impl FieldFile {
         };
         let cap = self.body as u64 + n * MAX_ENTRY_BYTES + TRAILER;
         let room = cap.saturating_sub(self.bytes.len() as u64);
-        (&mut dec)
-            .take(room + 1)
-            .read_to_end(&mut self.bytes)
-            .map_err(|e| gz_err(&self.path, e))?;
+        super::read_fallibly(&mut dec, room + 1, &mut self.bytes, &path, n as usize, err)?;
         if self.bytes.len() as u64 > cap {
             return Err(IoError::Format {
                 path: self.path.clone(),
@@ -406,10 +423,12 @@ impl FieldFile {
             ));
         }
         // decode first, validate in a second pass: both loops stay branch-light
-        let out: Vec<T> = b[open..end]
-            .chunks_exact(size)
-            .map(T::from_binary_unchecked)
-            .collect();
+        let mut out: Vec<T> = self.values(n)?;
+        out.extend(
+            b[open..end]
+                .chunks_exact(size)
+                .map(T::from_binary_unchecked),
+        );
         // a branch-free sweep (it vectorises), then the search for the culprit only on failure
         let all_valid = out.iter().fold(true, |ok, v| ok & v.is_valid());
         if let Some(i) = (!all_valid)
@@ -443,7 +462,7 @@ impl FieldFile {
             ));
         }
         let mut c = Cursor { f: self, k: open };
-        let mut out = Vec::with_capacity(n);
+        let mut out = self.values(n)?;
         for i in 0..n {
             c.ws();
             match c.peek() {
@@ -496,14 +515,16 @@ impl FieldFile {
                 ),
             ));
         }
-        let mut out = Vec::new();
-        out.try_reserve_exact(n).map_err(|_| {
-            self.err(
-                open,
-                format!("uniform list of {n} entries: cannot allocate its memory"),
-            )
-        })?;
+        let mut out = self.values(n)?;
         out.resize(n, v);
+        Ok(out)
+    }
+
+    /// An empty buffer with room for the `n` values of the list, allocated fallibly.
+    fn values<T>(&self, n: usize) -> Result<Vec<T>, IoError> {
+        let mut out = Vec::new();
+        crate::memory::reserve(&mut out, n, "the field's values", n)
+            .map_err(|e| super::memory(&self.path, e))?;
         Ok(out)
     }
 }
@@ -653,122 +674,6 @@ impl<'a> Cursor<'a> {
             "entry {i}: expected {what}, found {}{truncated}",
             self.f.show(self.k)
         ))
-    }
-}
-
-/// An element type the reader knows: its binary size and the shortest ascii form.
-trait Elem: Copy {
-    /// bytes of one binary element
-    const BYTES: usize;
-    /// least ascii bytes of one entry with its separator, to bound a declared size by the file
-    const MIN_ASCII: usize;
-    /// what an entry looks like, for messages
-    const WHAT: &'static str;
-    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError>;
-    /// the element as stored, whatever its value
-    fn from_binary_unchecked(b: &[u8]) -> Self;
-    /// whether a value decoded by `from_binary_unchecked` is acceptable
-    fn is_valid(&self) -> bool;
-    /// why `b` is not an acceptable element
-    fn from_binary(b: &[u8]) -> Result<Self, String>;
-}
-
-fn binary_real(b: &[u8]) -> Result<Real, String> {
-    let d = f64::from_le_bytes(b.try_into().unwrap());
-    let v = d as Real;
-    if v.is_finite() {
-        Ok(v)
-    } else if d.is_finite() {
-        Err(format!(
-            "value {d:e} overflows single precision: expected a finite number"
-        ))
-    } else {
-        Err(format!(
-            "value {d} (bits {:#018x}) is not finite: expected a finite number",
-            d.to_bits()
-        ))
-    }
-}
-
-impl Elem for Real {
-    const BYTES: usize = 8;
-    const MIN_ASCII: usize = 2;
-    const WHAT: &'static str = "a number";
-    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
-        c.real(i)
-    }
-    fn from_binary_unchecked(b: &[u8]) -> Self {
-        f64::from_le_bytes(b.try_into().unwrap()) as Real
-    }
-    fn is_valid(&self) -> bool {
-        self.is_finite()
-    }
-    fn from_binary(b: &[u8]) -> Result<Self, String> {
-        binary_real(b)
-    }
-}
-
-impl Elem for Vec3 {
-    const BYTES: usize = 24;
-    const MIN_ASCII: usize = "(0 0 0)".len();
-    const WHAT: &'static str = "a vector '(x y z)'";
-    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
-        c.vec3(i)
-    }
-    fn from_binary_unchecked(b: &[u8]) -> Self {
-        Vec3::from_fn(|j, _| Real::from_binary_unchecked(&b[8 * j..8 * j + 8]))
-    }
-    fn is_valid(&self) -> bool {
-        self.iter().all(|c| c.is_finite())
-    }
-    fn from_binary(b: &[u8]) -> Result<Self, String> {
-        let comp =
-            |j: usize| binary_real(&b[8 * j..8 * j + 8]).map_err(|e| format!("component {j}: {e}"));
-        Ok(Vec3::new(comp(0)?, comp(1)?, comp(2)?))
-    }
-}
-
-impl Elem for u32 {
-    const BYTES: usize = 4;
-    const MIN_ASCII: usize = 2;
-    const WHAT: &'static str = "a label";
-    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
-        c.label(i, "label")
-    }
-    fn from_binary_unchecked(b: &[u8]) -> Self {
-        i32::from_le_bytes(b.try_into().unwrap()) as u32
-    }
-    fn is_valid(&self) -> bool {
-        *self <= MAX_LABEL as u32
-    }
-    fn from_binary(b: &[u8]) -> Result<Self, String> {
-        let v = i32::from_le_bytes(b.try_into().unwrap());
-        u32::try_from(v)
-            .map_err(|_| format!("label {v} is negative: expected 0 ≤ label ≤ {MAX_LABEL}"))
-    }
-}
-
-/// A classic `positions` entry, `(x y z) celli`.
-#[derive(Clone, Copy)]
-struct Position(Vec3);
-
-impl Elem for Position {
-    const BYTES: usize = 0; // binary positions are refused before reading
-    const MIN_ASCII: usize = "(0 0 0) 0".len();
-    const WHAT: &'static str = "a position '(x y z) celli'";
-    fn from_ascii(c: &mut Cursor, i: usize) -> Result<Self, IoError> {
-        let x = c.vec3(i)?;
-        c.label(i, "cell label after '(x y z)'")?;
-        Ok(Position(x))
-    }
-    fn from_binary_unchecked(_: &[u8]) -> Self {
-        unreachable!("binary positions are refused before reading")
-    }
-    fn is_valid(&self) -> bool {
-        true
-    }
-    fn from_binary(_: &[u8]) -> Result<Self, String> {
-        unreachable!("binary positions are refused before reading")
     }
 }
 

@@ -99,6 +99,19 @@ pub fn recover_interrupted_writes(dir: &Path) -> Result<Vec<String>> {
             }
         }
     }
+    // the one-cell mesh and case.foam, which every start writes again
+    let mesh = dir.join("constant/polyMesh");
+    for (d, prefix) in [(mesh.as_path(), ""), (dir, "case.foam")] {
+        for e in fs::read_dir(d).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with(&format!(".{prefix}"))
+                && name.ends_with(".tmp")
+                && e.path().is_file()
+            {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
     let vtk = dir.join("VTK");
     if let Ok(rd) = fs::read_dir(&vtk) {
         for e in rd.flatten() {

@@ -103,7 +103,8 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             id.len()
         )));
     }
-    let mut seen = vec![false; x.len()];
+    let n = x.len();
+    let mut seen = crate::memory::filled(n, false, "the restart's identity check", n)?;
     for &i in &id {
         if (i as usize) >= x.len() || std::mem::replace(&mut seen[i as usize], true) {
             return Err(restart_err(format!(
@@ -112,12 +113,11 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             )));
         }
     }
-    let n = x.len();
     // the density is state with continuity density; summation density recomputes it
     let rho = if ff::find_field(&lag.join("rho")).is_some() {
         ff::read_scalar_field(&lag.join("rho"))?
     } else {
-        vec![0.0; n]
+        crate::memory::filled(n, 0.0, "the particle arrays", n)?
     };
     if rho.len() != n {
         return Err(restart_err(format!(
@@ -136,7 +136,7 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             x,
             v,
             rho,
-            p: vec![0.0; n],
+            p: crate::memory::filled(n, 0.0, "the particle arrays", n)?,
             id,
             kappa,
             kappa_v,

@@ -4,7 +4,7 @@ use super::{ff, folder_time, time_folders};
 use crate::case::time_name::{same_time, time_name};
 use crate::error::{Error, Result};
 use crate::io::series::Series;
-use crate::io::vtk::{flatten, write_particles_vtu, PointArray};
+use crate::io::vtk::{write_particles_vtu, PointArray};
 use crate::io::IoError;
 use crate::math::Real;
 use crate::particles::ParticleSet;
@@ -14,14 +14,15 @@ use std::path::{Path, PathBuf};
 /// The VTU frame of a particle state. The point data carry the time folders' field names, so
 /// a ParaView user of OpenFOAM finds `U` and `p` in both.
 pub fn write_particle_frame(path: &Path, ps: &ParticleSet) -> Result<()> {
+    // streamed from the particle arrays: a frame needs no copy of itself
     write_particles_vtu(
         path,
         &ps.x,
-        vec![
-            PointArray::Vector("U", flatten(&ps.v)),
-            PointArray::Scalar("rho", ps.rho.clone()),
-            PointArray::Scalar("p", ps.p.clone()),
-            PointArray::Int("origId", ps.id.iter().map(|&i| i as i32).collect()),
+        &[
+            PointArray::Vector("U", &ps.v),
+            PointArray::Scalar("rho", &ps.rho),
+            PointArray::Scalar("p", &ps.p),
+            PointArray::Ids("origId", &ps.id),
         ],
     )?;
     Ok(())

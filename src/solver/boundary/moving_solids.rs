@@ -32,10 +32,10 @@ pub fn sample_with_motion(
     dx: Real,
     layers: usize,
     psi: Real,
-) -> Samples {
+) -> Result<Samples, crate::memory::AllocError> {
     let fixed: Vec<usize> = (0..obstacles.len()).filter(|&k| !moving[k]).collect();
     let solids: Vec<Solid> = fixed.iter().map(|&k| obstacles[k].clone()).collect();
-    let mut s = sample(domain, &solids, dx, layers, psi);
+    let mut s = sample(domain, &solids, dx, layers, psi)?;
     for o in s.owner.iter_mut().filter(|o| **o > 0) {
         *o = (fixed[*o as usize - 1] + 1) as u16;
     }
@@ -56,14 +56,14 @@ pub fn sample_with_motion(
             min: Vec3::from_fn(|i, _| corner(b.min[i], domain.min[i], false)),
             max: Vec3::from_fn(|i, _| corner(b.max[i], domain.min[i], true)),
         };
-        let own = sample(&around, std::slice::from_ref(o), dx, layers, psi);
+        let own = sample(&around, std::slice::from_ref(o), dx, layers, psi)?;
         for i in (0..own.x.len()).filter(|&i| own.owner[i] == 1) {
             s.x.push(own.x[i]);
             s.psi.push(own.psi[i]);
             s.owner.push((k + 1) as u16);
         }
     }
-    s
+    Ok(s)
 }
 
 /// The moving solids of a run and their samples in the fixed order they are placed from.

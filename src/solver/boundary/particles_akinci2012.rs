@@ -36,6 +36,7 @@ use crate::geometry::in_obstacle;
 use crate::geometry::{Solid, Walls};
 use crate::kernel::KernelSet;
 use crate::math::{to_lanes, Aabb, Lanes, Real, Vec3, LANES};
+use crate::memory::{filled, reserve, AllocError};
 use crate::neighbors::{CellGrid, Gathered, NeighborLists, SoaPositions};
 use crate::particles::permute;
 use crate::registry::{param, Default::*, Entry, Method, Range};
@@ -95,7 +96,7 @@ impl BoundaryParticles {
     /// of the fluid lattice of spacing `dx`, `layers` lattice spacings deep, each sample's `ψ`
     /// the lattice mass `psi` times the solid fraction of its cell
     /// ([`super::sampling_cut_cell::sample`]), in a grid of cells `cell` for queries of radius
-    /// `support` (the kernel's).
+    /// `support` (the kernel's). The samples' buffers are allocated fallibly.
     pub fn sample_solids(
         domain: &Aabb,
         obstacles: &[Solid],
@@ -104,11 +105,11 @@ impl BoundaryParticles {
         psi: Real,
         cell: Real,
         support: Real,
-    ) -> Self {
-        let s = super::sampling_cut_cell::sample(domain, obstacles, dx, layers, psi);
-        let mut b = Self::new(s.x, s.psi, s.owner, cell, support);
+    ) -> Result<Self, AllocError> {
+        let s = super::sampling_cut_cell::sample(domain, obstacles, dx, layers, psi)?;
+        let mut b = Self::new(s.x, s.psi, s.owner, cell, support)?;
         b.ensure_solids(1 + obstacles.len());
-        b
+        Ok(b)
     }
 
     /// Counts at least `n` solids (the domain walls and the obstacles, sampled or not).
@@ -117,36 +118,44 @@ impl BoundaryParticles {
     }
 
     /// Boundary particles at `x` with masses `psi` and owners, sorted into a grid of cells
-    /// `cell` for queries of radius `support`.
+    /// `cell` for queries of radius `support`. The per-sample buffers are allocated fallibly
+    /// (the error's count is the samples').
     pub fn new(
         mut x: Vec<Vec3>,
         mut psi: Vec<Real>,
         mut owner: Vec<u16>,
         cell: Real,
         support: Real,
-    ) -> Self {
+    ) -> Result<Self, AllocError> {
+        let n = x.len();
+        let what = "the boundary samples";
         let mut grid = CellGrid::around(&x, cell);
         let mut perm = Vec::new();
+        grid.try_reserve(n).map_err(|e| AllocError { what, ..e })?;
+        reserve(&mut perm, n, what, n)?;
         grid.sort(&x, &mut perm);
         grid.build_reach(support);
-        permute(&perm, &mut x, &mut Vec::new());
-        permute(&perm, &mut psi, &mut Vec::new());
-        permute(&perm, &mut owner, &mut Vec::new());
-        let n = x.len();
+        let (mut s3, mut s1, mut s2) = (Vec::new(), Vec::new(), Vec::new());
+        reserve(&mut s3, n, what, n)?;
+        permute(&perm, &mut x, &mut s3);
+        reserve(&mut s1, n, what, n)?;
+        permute(&perm, &mut psi, &mut s1);
+        reserve(&mut s2, n, what, n)?;
+        permute(&perm, &mut owner, &mut s2);
         let n_solids = owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
-        Self {
+        Ok(Self {
             soa: SoaPositions::default(),
             x,
             psi,
             owner,
-            p: vec![0.0; n],
-            p_over_rho2: vec![0.0; n],
-            active: vec![false; n],
+            p: filled(n, 0.0, what, n)?,
+            p_over_rho2: filled(n, 0.0, what, n)?,
+            active: filled(n, false, what, n)?,
             n_solids,
             grid,
             support,
             gather: false,
-        }
+        })
     }
 
     /// Sets the samples to `x` (with `psi` and `owner`, the same order), sorted into the grid
@@ -200,9 +209,14 @@ impl BoundaryParticles {
 
     /// Keeps the positions by component too (12 B per sample), for
     /// [`BoundaryParticles::gather`].
-    pub fn enable_gather(&mut self) {
+    pub fn enable_gather(&mut self) -> Result<(), AllocError> {
+        self.soa.try_reserve(self.x.len()).map_err(|e| AllocError {
+            what: "the boundary samples",
+            ..e
+        })?;
         self.gather = true;
         self.soa.update(&self.x);
+        Ok(())
     }
 
     /// Files the samples within `radius` of `x` into `out`, in the order of
@@ -366,7 +380,8 @@ mod tests {
             max: Vec3::new(0.12, 0.04, 0.2),
         };
         let b =
-            BoundaryParticles::sample_solids(&domain, &[Solid::Box(step)], dx, 2, m, dx, 2.0 * dx);
+            BoundaryParticles::sample_solids(&domain, &[Solid::Box(step)], dx, 2, m, dx, 2.0 * dx)
+                .unwrap();
         let fluid: Vec<Vec3> = (0..20)
             .flat_map(|k| (0..20).flat_map(move |j| (0..20).map(move |i| (i, j, k))))
             .map(|(i, j, kk)| Vec3::new(i as f32 + 0.5, j as f32 + 0.5, kk as f32 + 0.5) * dx)

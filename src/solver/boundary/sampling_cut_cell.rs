@@ -20,6 +20,7 @@
 use crate::geometry::lattice_cells::{CellClass, Cube, LatticeCells, Part};
 use crate::geometry::Solid;
 use crate::math::{Aabb, Real, Vec3};
+use crate::memory::{filled, push, AllocError};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -40,8 +41,16 @@ const MIXED: u16 = u16::MAX;
 
 /// Samples the walls of `domain` and the `obstacles` on the cells of the fluid lattice of
 /// spacing `dx`, the cells within `layers` spacings of a cell with open space, each sample's
-/// `ψ` the lattice mass `psi` times its volume fraction.
-pub fn sample(domain: &Aabb, obstacles: &[Solid], dx: Real, layers: usize, psi: Real) -> Samples {
+/// `ψ` the lattice mass `psi` times its volume fraction. The per-cell classes and the samples
+/// are allocated fallibly: an [`AllocError`] (its particle count 0, for the caller to fill in
+/// with the fluid's) when the memory runs out.
+pub fn sample(
+    domain: &Aabb,
+    obstacles: &[Solid],
+    dx: Real,
+    layers: usize,
+    psi: Real,
+) -> Result<Samples, AllocError> {
     let cells = LatticeCells::new(domain, obstacles, dx);
     let (o, h, n) = (cells.origin, cells.h, cells.n);
     let l = layers as i64;
@@ -57,7 +66,13 @@ pub fn sample(domain: &Aabb, obstacles: &[Solid], dx: Real, layers: usize, psi: 
     };
     let interior = |c: [i64; 3]| (0..3).all(|k| c[k] >= 0 && c[k] < n[k]);
     // class of every cell: open, wholly one solid's (1 + owner), or mixed
-    let mut class = vec![OPEN; (dims[0] * dims[1] * dims[2]) as usize];
+    let cells_n = (dims[0] * dims[1] * dims[2]) as usize;
+    let mut class = filled(
+        cells_n,
+        OPEN,
+        "the wall sampling's lattice (2 bytes a cell)",
+        0,
+    )?;
     class.par_iter_mut().enumerate().for_each(|(f, c)| {
         *c = match cells.class(cell_of(f)) {
             CellClass::Open => OPEN,
@@ -108,6 +123,12 @@ pub fn sample(domain: &Aabb, obstacles: &[Solid], dx: Real, layers: usize, psi: 
         domain.min + Vec3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5) * dx
     };
     let mut out = Samples::default();
+    let what = "the boundary samples";
+    let mut add = |x: Vec3, p: Real, owner: u16| -> Result<(), AllocError> {
+        push(&mut out.x, x, what, 0)?;
+        push(&mut out.psi, p, what, 0)?;
+        push(&mut out.owner, owner, what, 0)
+    };
     for k in -l..n[2] + l {
         for j in -l..n[1] + l {
             for i in -l..n[0] + l {
@@ -118,9 +139,7 @@ pub fn sample(domain: &Aabb, obstacles: &[Solid], dx: Real, layers: usize, psi: 
                 }
                 if cl != MIXED {
                     if near_open(c, &Cube::cell(c).centre()) {
-                        out.x.push(at(c));
-                        out.psi.push(psi);
-                        out.owner.push(cl - 1);
+                        add(at(c), psi, cl - 1)?;
                     }
                     continue;
                 }
@@ -130,15 +149,13 @@ pub fn sample(domain: &Aabb, obstacles: &[Solid], dx: Real, layers: usize, psi: 
                         continue;
                     }
                     let x: [f64; 3] = std::array::from_fn(|q| o[q] + u[q] * h);
-                    out.x
-                        .push(Vec3::new(x[0] as Real, x[1] as Real, x[2] as Real));
-                    out.psi.push(psi * p.vol as Real);
-                    out.owner.push(p.owner);
+                    let x = Vec3::new(x[0] as Real, x[1] as Real, x[2] as Real);
+                    add(x, psi * p.vol as Real, p.owner)?;
                 }
             }
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -180,7 +197,7 @@ mod tests {
         let (v, t) = icosphere(c, r, 4);
         let mesh = Arc::new(TriSurface::new(Path::new("sphere.stl"), v, t).unwrap());
         let solids = [Solid::Box(bx), Solid::Mesh(mesh.clone())];
-        let s = sample(&domain, &solids, dx, 12, 1.0);
+        let s = sample(&domain, &solids, dx, 12, 1.0).unwrap();
         let cell = (dx as f64).powi(3);
         let (vb, cb) = volume_and_centre(&s, 1, 1.0);
         let vb_exact: f64 = (0..3)

@@ -250,7 +250,7 @@ mod tests {
         grid.sort(&x, &mut perm);
         let x: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
         let xb = Vec3::new(0.065, -0.005, 0.065);
-        let b = BoundaryParticles::new(vec![xb], vec![1.0], vec![0], dx, 2.0 * dx);
+        let b = BoundaryParticles::new(vec![xb], vec![1.0], vec![0], dx, 2.0 * dx).unwrap();
         let mut bl = NeighborLists::default();
         bl.prepare(x.len(), crate::solver::CHUNK);
         for (c, ch) in bl.chunks.iter_mut().enumerate() {
