@@ -354,10 +354,10 @@ fn bad_motion_input_names_file_and_line() {
         ),
         (b("type linear;"), None, "geometryDict:5", "velocity"),
         (
-            b("type rigidBody; density 500;"),
+            b("type rigidBody; density 0;"),
             None,
             "geometryDict:5",
-            "not yet supported",
+            "density must be positive",
         ),
         (
             b("type oscillating; amplitude (0.01 0 0); period 0;"),

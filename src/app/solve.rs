@@ -417,6 +417,14 @@ impl Run {
             name: start_name,
             ..
         } = start;
+        if let (true, Some(m)) = (restarted, stepper.moving_solids_mut()) {
+            // the floating bodies where the start folder has them
+            let names: Vec<String> = m.rigid_states().iter().map(|r| r.0.to_string()).collect();
+            for name in names {
+                let st = tf::rigid_bodies::read_state(&case.dir.join(&start_name), &name)?;
+                m.set_rigid_state(&name, st);
+            }
+        }
         // the solids in prescribed motion where their laws have them at the start time
         stepper.place_solids(time);
         if let Some(b) = stepper.boundary() {
@@ -474,7 +482,16 @@ impl Run {
     /// Writes the time folder of the current state, `dt` the last step; returns its name.
     fn write(&mut self, dt: f64) -> Result<String> {
         let st = self.stepper.setup();
+        // the floating bodies' state, so that a restart continues bit for bit
+        let bodies = self.stepper.moving_solids().map(|m| m.rigid_states());
+        let uniform: Vec<(&str, String)> = match &bodies {
+            Some(b) if !b.is_empty() => {
+                vec![(tf::rigid_bodies::OBJECT, tf::rigid_bodies::state_text(b))]
+            }
+            _ => Vec::new(),
+        };
         let snap = Snapshot {
+            uniform: &uniform,
             particles: self.stepper.particles(),
             time: self.t,
             step: self.step,

@@ -317,8 +317,10 @@ fn outside(domain: &Aabb, bounds: &Aabb, what: &str, name: &str) -> Option<Strin
 }
 
 /// The `motion` sub-dictionaries of the obstacles of geometryDict `d` (already read into
-/// `geometry`), in obstacle order; a table file is read from `<case>/constant/`. Bad input
-/// (unknown type, missing key, a table out of time order or missing) names file and line.
+/// `geometry`), in obstacle order; a table file is read from `<case>/constant/`, a floating
+/// body's mass properties come from its shape (`super::rigid_body`). Bad input (unknown type,
+/// missing key, a table out of time order or missing, a mass that is not positive) names file
+/// and line.
 pub fn read_motions(
     d: &Dict,
     geometry: &Geometry,
@@ -337,30 +339,30 @@ pub fn read_motions(
             Solid::Mesh(m) => m.bounds,
         };
         let c = (b.min + b.max) * 0.5;
-        let centre = DVec3::new(c.x as f64, c.y as f64, c.z as f64);
+        let law = read_law(md, solid, case_dir)?;
+        // a floating body reports its centre of mass
+        let centre = match law.rigid_body() {
+            Some(rb) => rb.centre,
+            None => DVec3::new(c.x as f64, c.y as f64, c.z as f64),
+        };
         out.push(BodyMotion {
             name: name.clone(),
             obstacle: k,
             centre,
-            law: read_law(md, case_dir)?,
+            law,
         });
     }
     Ok(out)
 }
 
-/// One `motion { type ...; }`, its keys checked against the law's declaration.
-fn read_law(md: &Dict, case_dir: &Path) -> Result<Law, FoamError> {
+/// One `motion { type ...; }` of the obstacle `solid`, its keys checked against the law's
+/// declaration.
+fn read_law(md: &Dict, solid: &Solid, case_dir: &Path) -> Result<Law, FoamError> {
     let kind = md.word("type")?;
-    if kind == "rigidBody" {
-        return Err(md.error_at(
-            "type",
-            "motion type rigidBody (a floating body) is not yet supported; valid: linear, oscillating, rotating, table",
-        ));
-    }
     let Some(method) = motion::FAMILY.methods.iter().find(|m| m.name == kind) else {
         return Err(md.error_at(
             "type",
-            format!("unknown motion type '{kind}'; valid: linear, oscillating, rotating, table"),
+            format!("unknown motion type '{kind}'; valid: linear, oscillating, rotating, table, rigidBody"),
         ));
     };
     let mut keys = vec!["type"];
@@ -380,6 +382,7 @@ fn read_law(md: &Dict, case_dir: &Path) -> Result<Law, FoamError> {
             motion::oscillating::Oscillating::new(md.vector("amplitude")?, md.scalar("period")?)
                 .map_err(bad)?,
         ),
+        "rigidBody" => Law::RigidBody(Box::new(super::rigid_body::read_rigid_body(md, solid)?)),
         "rotating" => Law::Rotating(
             motion::rotating::Rotating::new(
                 md.vector("origin")?,

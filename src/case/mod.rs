@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod methods;
 pub mod names;
 pub mod physical;
+mod rigid_body;
 pub mod sph_dict;
 pub mod surface_dict;
 pub mod time_name;
@@ -59,7 +60,8 @@ pub struct Case {
     pub geometry: Geometry,
     /// `system/sphDict`
     pub sph: SphSettings,
-    /// The obstacles in prescribed motion (`motion` in system/geometryDict).
+    /// The obstacles in prescribed motion and the floating bodies (`motion` in
+    /// system/geometryDict).
     pub motions: Vec<crate::solver::motion::BodyMotion>,
     /// Values the case sets that the chosen methods do not use (printed as warnings: users
     /// compare physical numbers and must know which ones act).

@@ -1,6 +1,7 @@
-//! The motion record of every obstacle in prescribed motion: `postProcessing/<name>/<start>/
-//! motion.dat`, one row per step, `Time x y z qw qx qy qz Ux Uy Uz wx wy wz`: the body's
-//! reference point (the centre of its bounding box as given, moved), its orientation as a unit
+//! The motion record of every obstacle in prescribed motion and every floating body:
+//! `postProcessing/<name>/<start>/motion.dat`, one row per step, `Time x y z qw qx qy qz Ux Uy
+//! Uz wx wy wz`: the body's reference point (the centre of its bounding box as given, moved; a
+//! floating body's centre of mass), its orientation as a unit
 //! quaternion, the velocity at the reference point and the angular velocity. Written for every
 //! moving body, with or without `functions` in controlDict.
 
@@ -28,8 +29,14 @@ impl MotionFile {
         let cols = [
             "Time", "x", "y", "z", "qw", "qx", "qy", "qz", "Ux", "Uy", "Uz", "wx", "wy", "wz",
         ];
+        // a floating body's reference point is its centre of mass
+        let point = if law == crate::solver::motion::rigid_body::METHOD.name {
+            "centre of mass"
+        } else {
+            "reference point"
+        };
         let mut head = format!(
-            "# Motion of {name} (type {law}): reference point [m], orientation quaternion, velocity [m/s], angular velocity [rad/s]\n#\n# {:>14}",
+            "# Motion of {name} (type {law}): {point} [m], orientation quaternion, velocity [m/s], angular velocity [rad/s]\n#\n# {:>14}",
             cols[0]
         );
         for c in &cols[1..] {

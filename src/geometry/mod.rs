@@ -3,12 +3,14 @@
 //! inside and distance tests ([`solids`]), closed triangle surfaces with their inside test
 //! ([`trisurface`]), the cells of the fluid lattice against the solids ([`lattice_cells`]:
 //! open, solid or cut) and the lattice seeding of the fluid blocks in the open cells
-//! ([`seeding`]).
+//! ([`seeding`]); the exact volume, centroid and second moment of boxes and closed surfaces
+//! ([`mass_properties`]) for floating bodies.
 //!
 //! This module imports nothing from `case/`, `solver/` or `app/`: the case translates its
 //! dictionaries into these types, and the solver takes them as they are.
 
 pub mod lattice_cells;
+pub mod mass_properties;
 pub mod seeding;
 pub mod signed_distance_baerentzen2005;
 pub mod solids;

@@ -115,6 +115,25 @@ impl Solid {
             Solid::Mesh(_) => None,
         }
     }
+    /// The solid's corners: the box's eight, or the mesh's vertices (the points where a convex
+    /// part of it first meets a plane or another solid: the contact points of floating bodies).
+    pub fn corners(&self) -> Vec<[f64; 3]> {
+        match self {
+            Solid::Box(b) => (0..8)
+                .map(|i| {
+                    let pick = |k: usize| {
+                        if i >> k & 1 == 0 {
+                            b.min[k] as f64
+                        } else {
+                            b.max[k] as f64
+                        }
+                    };
+                    [pick(0), pick(1), pick(2)]
+                })
+                .collect(),
+            Solid::Mesh(m) => m.vertices.clone(),
+        }
+    }
 }
 
 /// The solid surfaces of a case.
@@ -155,6 +174,11 @@ impl WallPose {
     #[inline(always)]
     pub fn velocity_at(&self, x: &Vec3) -> Vec3 {
         self.v + self.omega.cross(&(x - self.origin - self.d))
+    }
+    /// Where the point `x0` of the solid as given lies now.
+    #[inline(always)]
+    pub fn to_world(&self, x0: &Vec3) -> Vec3 {
+        self.rot * (x0 - self.origin) + self.origin + self.d
     }
 }
 
@@ -205,6 +229,44 @@ impl Walls {
                 Solid::Box(b) => box_contact(x, b, cutoff, |d, n| f(s + 1, d, n)),
                 Solid::Mesh(m) => mesh_contact(x, m, cutoff, |d, n| f(s + 1, d, n)),
             }
+        }
+    }
+
+    /// [`Walls::for_each_contact_of`] for the one solid `s` (0 the domain walls, `k + 1` obstacle
+    /// `k`, where it stands now): `f(d, n)` for each of its surfaces closer than `cutoff`.
+    pub fn for_each_contact_with(
+        &self,
+        s: usize,
+        x: &Vec3,
+        cutoff: Real,
+        mut f: impl FnMut(Real, Vec3),
+    ) {
+        let Some(k) = s.checked_sub(1) else {
+            for k in 0..3 {
+                let mut n = Vec3::zeros();
+                n[k] = 1.0;
+                if x[k] - self.domain.min[k] < cutoff {
+                    f(x[k] - self.domain.min[k], n);
+                }
+                if self.domain.max[k] - x[k] < cutoff {
+                    f(self.domain.max[k] - x[k], -n);
+                }
+            }
+            return;
+        };
+        let o = &self.obstacles[k];
+        match self.poses.get(k) {
+            Some(Some(p)) => {
+                let xb = p.to_body(x);
+                match o {
+                    Solid::Box(b) => box_contact(&xb, b, cutoff, |d, n| f(d, p.rot * n)),
+                    Solid::Mesh(m) => mesh_contact(&xb, m, cutoff, |d, n| f(d, p.rot * n)),
+                }
+            }
+            _ => match o {
+                Solid::Box(b) => box_contact(x, b, cutoff, f),
+                Solid::Mesh(m) => mesh_contact(x, m, cutoff, f),
+            },
         }
     }
 

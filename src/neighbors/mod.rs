@@ -83,6 +83,9 @@ pub struct CellGrid {
     /// filed in cell `c` can find a particle (see [`CellGrid::build_reach`]); empty: not built.
     reach: Vec<u64>,
     reach_radius: Real,
+    /// The dilation's two cell masks, kept between builds (a grid of moving boundary samples
+    /// rebuilds its table every step).
+    reach_scratch: (Vec<bool>, Vec<bool>),
 }
 
 impl CellGrid {
@@ -111,6 +114,7 @@ impl CellGrid {
             keyed: Vec::new(),
             reach: Vec::new(),
             reach_radius: 0.0,
+            reach_scratch: (Vec::new(), Vec::new()),
         }
     }
 
@@ -181,7 +185,7 @@ impl CellGrid {
     /// `perm[k]` is the old index of the particle that goes to position `k`; permute every
     /// particle attribute with it (see [`crate::particles::permute`]) before querying.
     pub fn sort(&mut self, positions: &[Vec3], perm: &mut Vec<u32>) {
-        self.reach = Vec::new();
+        self.reach.clear();
         let n = positions.len();
         // the window: the particles' lattice cells (coord is monotonic, so the cells of the
         // bounding box's corners bound them), padded by one cell where the lattice allows
@@ -347,37 +351,50 @@ impl CellGrid {
     /// from many points far from it (the boundary samples, from every fluid particle), the
     /// test spares the query's rows. Cleared by [`CellGrid::sort`].
     pub fn build_reach(&mut self, radius: Real) {
-        self.reach = Vec::new();
+        self.reach.clear();
         if self.sparse {
             return;
         }
         let d = (radius / self.cell).ceil() as usize + 1;
         let [nx, ny, nz] = self.win_dims;
-        let mut a: Vec<bool> = (0..nx * ny * nz)
-            .map(|c| self.cell_start[c + 1] > self.cell_start[c])
-            .collect();
-        // a separable dilation: along x, then y, then z
+        let n = nx * ny * nz;
+        let (mut a, mut b) = std::mem::take(&mut self.reach_scratch);
+        a.clear();
+        a.extend((0..n).map(|c| self.cell_start[c + 1] > self.cell_start[c]));
+        b.clear();
+        b.resize(n, false);
+        // a separable dilation by d cells: along x, then y, then z; on each line a cell is
+        // reached when an occupied cell lies within d before it (forward sweep) or after it
+        // (backward sweep)
         for (stride, len) in [(1, nx), (nx, ny), (nx * ny, nz)] {
-            let mut b = vec![false; a.len()];
-            for (c, &occupied) in a.iter().enumerate() {
-                if occupied {
-                    let k = (c / stride) % len;
-                    let lo = k.saturating_sub(d);
-                    let hi = (k + d).min(len - 1);
-                    let base = c - k * stride;
-                    for m in lo..=hi {
-                        b[base + m * stride] = true;
+            for outer in (0..n).step_by(stride * len) {
+                for base in outer..outer + stride {
+                    let mut last = usize::MAX;
+                    for m in 0..len {
+                        let c = base + m * stride;
+                        if a[c] {
+                            last = m;
+                        }
+                        b[c] = last != usize::MAX && m - last <= d;
+                    }
+                    let mut next = usize::MAX;
+                    for m in (0..len).rev() {
+                        let c = base + m * stride;
+                        if a[c] {
+                            next = m;
+                        }
+                        b[c] |= next != usize::MAX && next - m <= d;
                     }
                 }
             }
-            a = b;
+            std::mem::swap(&mut a, &mut b);
         }
-        let mut bits = vec![0u64; a.len().div_ceil(64)];
+        self.reach.resize(n.div_ceil(64), 0);
         for (c, _) in a.iter().enumerate().filter(|(_, &r)| r) {
-            bits[c / 64] |= 1 << (c % 64);
+            self.reach[c / 64] |= 1 << (c % 64);
         }
-        self.reach = bits;
         self.reach_radius = radius;
+        self.reach_scratch = (a, b);
     }
 
     /// `false` only when a query of `radius` at `x` is sure to find no particle (a table from
@@ -573,6 +590,8 @@ impl CellGrid {
     pub fn memory_bytes(&self) -> usize {
         (self.cell_start.capacity() + self.cell_of.capacity() + self.occ_start.capacity()) * 4
             + self.reach.capacity() * 8
+            + self.reach_scratch.0.capacity()
+            + self.reach_scratch.1.capacity()
             + self.occupied.capacity() * 8
             + self.keyed.capacity() * std::mem::size_of::<(u64, u32)>()
     }

@@ -4,8 +4,9 @@
 //! compute():  sort ─ summation density, DFSPH factors α_i and cached pair factors, neighbour
 //!             lists ─ p_i = ρ_i (κ_i + κ^v_i) of the last solves ─ non-pressure forces (the
 //!             pressure's wall terms enter the loads only)
-//! advance(Δt): divergence-free solve ─ v += Δt a ─ constant-density solve ─ x += Δt v
-//!             (symplectic Euler) ─ shifting ─ reflection ─ stability check
+//! advance(Δt): divergence-free solve ─ v += Δt a ─ constant-density solve ─ floating
+//!             bodies (their pressure load from the solves: body_loads.rs) ─ solids placed ─
+//!             x += Δt v (symplectic Euler) ─ shifting ─ reflection ─ stability check
 //! ```
 
 use super::fluid_system::{delegate_to_system, FluidSystem};
@@ -156,9 +157,14 @@ impl<K: KernelSet> Stepper for Dfsph<K> {
     }
 
     fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
-        let dt = dt as Real;
+        let (dt64, dt) = (dt, dt as Real);
         let cfg = self.cfg;
         self.implicit_velocities(&cfg, dt);
+        if self.sys.moving.as_ref().is_some_and(|m| m.has_floating()) {
+            // the solves' pressure on the floating bodies, then their step
+            self.sys.implicit_wall_loads(&self.work.wall.kappa_b);
+            self.sys.advance_bodies(dt64, true);
+        }
         // the walls at the new time, then the particles (their backstop against them)
         self.sys.place_solids(time);
         // the solver has set v^{n+1}; symplectic Euler

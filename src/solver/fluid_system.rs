@@ -57,6 +57,13 @@ pub struct FluidSystem<K: KernelSet> {
     pub(super) solid_v: Vec<Vec3>,
     /// The solids in prescribed motion and their samples (`None`: every solid at rest).
     pub(super) moving: Option<MovingSolids>,
+    /// DFSPH: the pressure loads of the last solves on the floating bodies (index: solid).
+    pub(super) reaction: Vec<SolidLoad>,
+    /// Their per-chunk sums.
+    pub(super) reaction_parts: Vec<f64>,
+    /// The solids whose loads the force pass sums (index: solid; empty: all): the floating
+    /// bodies only when no `forces` function object asks for loads.
+    pub(super) load_mask: Vec<bool>,
     /// Which samples the fluid reaches this step (scratch).
     wall_active: Vec<bool>,
     /// The passes' buffers of `particleShifting sun2017`.
@@ -70,11 +77,26 @@ impl<K: KernelSet> FluidSystem<K> {
     /// for the memory stops before its first step with the buffer, its bytes and the particle
     /// count.
     pub(super) fn new(
-        setup: Setup,
+        mut setup: Setup,
         particles: ParticleSet,
         cell_fraction: Real,
         gather: bool,
     ) -> Result<Self, AllocError> {
+        // a floating body moves by the fluid's loads: they are summed every step, on the
+        // floating bodies only unless a `forces` function object asks for all
+        let floating = setup.motions.iter().any(|m| m.law.rigid_body().is_some());
+        let mut load_mask = Vec::new();
+        if floating && !setup.loads {
+            load_mask = vec![false; 1 + setup.walls.obstacles.len()];
+            for m in setup
+                .motions
+                .iter()
+                .filter(|m| m.law.rigid_body().is_some())
+            {
+                load_mask[m.obstacle + 1] = true;
+            }
+        }
+        setup.loads |= floating;
         let h = setup.h;
         let pad = Vec3::repeat(h);
         let cell = h * cell_fraction;
@@ -135,6 +157,9 @@ impl<K: KernelSet> FluidSystem<K> {
             wall_v: Vec::new(),
             solid_v: Vec::new(),
             moving,
+            reaction: Vec::new(),
+            reaction_parts: Vec::new(),
+            load_mask,
             wall_active: Vec::new(),
             shift_work: Default::default(),
         };
@@ -513,6 +538,11 @@ macro_rules! delegate_to_system {
         }
         fn moving_solids(&self) -> Option<&crate::solver::boundary::moving_solids::MovingSolids> {
             self.sys.moving.as_ref()
+        }
+        fn moving_solids_mut(
+            &mut self,
+        ) -> Option<&mut crate::solver::boundary::moving_solids::MovingSolids> {
+            self.sys.moving.as_mut()
         }
     };
 }

@@ -139,6 +139,8 @@ impl<K: KernelSet> FluidSystem<K> {
         let bnd = self.bnd.as_ref();
         let wall_nu = st.wall_nu;
         let wall_v = self.wall_v.as_slice();
+        // the solids whose loads are summed (empty: all of them)
+        let load_mask = self.load_mask.as_slice();
         // loads on the solids: per chunk and solid, [pressure force, viscous force, pressure
         // moment, viscous moment] about the origin, f64; summed over chunks in order below
         let n_solids = if st.loads {
@@ -225,7 +227,7 @@ impl<K: KernelSet> FluidSystem<K> {
                     if let Some(b) = bnd {
                         let consts = (m, wall_nu, n_solids, explicit_pressure);
                         let fluid_i = (xi, vi, rhoi, pi_rho2);
-                        let bnd = (b, bl, kappa_b, wall_v);
+                        let bnd = (b, bl, kappa_b, wall_v, load_mask);
                         boundary_terms(k, bnd, i, fluid_i, consts, &mut a, loads);
                     }
                     *out_l = match &penalty {
@@ -241,11 +243,18 @@ impl<K: KernelSet> FluidSystem<K> {
 /// to its acceleration `a`, and their reactions on the solids, added to `loads` (with
 /// `n_solids > 0`): the pressure (WCSPH's wall pressures; under DFSPH, whose solves apply it,
 /// the loads only, with the samples' stiffness `kappa_b` of the solves) and the no-slip wall
-/// friction of kinematic viscosity `wall_nu`.
+/// friction of kinematic viscosity `wall_nu`; the loads of the solids `mask` marks only (empty:
+/// all).
 #[inline(always)]
 fn boundary_terms<K: KernelSet>(
     k: &K,
-    (b, bl, kappa_b, wall_v): (&BoundaryParticles, &NeighborLists, &[Real], &[Vec3]),
+    (b, bl, kappa_b, wall_v, mask): (
+        &BoundaryParticles,
+        &NeighborLists,
+        &[Real],
+        &[Vec3],
+        &[bool],
+    ),
     i: usize,
     (xi, vi, rhoi, pi_rho2): (Vec3, Vec3, Real, Real),
     (m, wall_nu, n_solids, explicit_pressure): (Real, Real, usize, bool),
@@ -277,10 +286,11 @@ fn boundary_terms<K: KernelSet>(
             fv = boundary::no_slip_morris1997::pair(b.psi[j], &vi, &vb, k.lap_w(r));
             a_w += fv;
         }
-        if n_solids > 0 {
+        let owner = b.owner[j] as usize;
+        if n_solids > 0 && mask.get(owner).copied().unwrap_or(true) {
             // the reaction on the solid: +m × the fluid's pressure term,
             // −m ν/ρ_i × its viscous term, applied at the sample
-            let o = b.owner[j] as usize * LOAD_COMPONENTS;
+            let o = owner * LOAD_COMPONENTS;
             let fp = fp * m;
             let fv = fv * (-m * wall_nu / rhoi);
             let xb = b.x[j];

@@ -22,6 +22,7 @@
 //! so the result is bit-identical for any number of threads. The step allocates nothing once
 //! the buffers have grown on the first step.
 
+pub mod body_loads;
 pub mod boundary;
 pub mod density_diffusion;
 pub mod dfsph;
@@ -167,7 +168,7 @@ pub struct Setup {
     pub limits: StepLimits,
     /// Sum the loads on the solids every step (a `forces` function object asks for them).
     pub loads: bool,
-    /// The obstacles in prescribed motion (empty: every solid at rest).
+    /// The obstacles in prescribed motion and the floating bodies (empty: every solid at rest).
     pub motions: Vec<motion::BodyMotion>,
 }
 
@@ -307,11 +308,14 @@ pub trait Stepper: Send {
     fn wall_crossings_by_solid(&self) -> &[u64];
     /// Iterations and errors of the implicit pressure solver (`None` for WCSPH).
     fn solver_stats(&self) -> Option<SolverStats>;
-    /// Places the solids in prescribed motion at `t` (before the first [`Stepper::compute`]
-    /// of a run; [`Stepper::advance`] moves them to its end time itself).
+    /// Places the solids in prescribed motion at `t`, the floating bodies where their states
+    /// have them (before the first [`Stepper::compute`] of a run; [`Stepper::advance`] moves
+    /// them to its end time itself).
     fn place_solids(&mut self, t: f64);
-    /// The solids in prescribed motion (`None`: every solid at rest).
+    /// The solids in prescribed motion and the floating bodies (`None`: every solid at rest).
     fn moving_solids(&self) -> Option<&boundary::moving_solids::MovingSolids>;
+    /// The same, to set the floating bodies' states (a restart; then [`Stepper::place_solids`]).
+    fn moving_solids_mut(&mut self) -> Option<&mut boundary::moving_solids::MovingSolids>;
 }
 
 /// Builds the stepper for the case's pressure solver and kernel (dispatched once here).

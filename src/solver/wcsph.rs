@@ -5,8 +5,9 @@
 //! ```text
 //! compute():  sort ─ density (summation, or continuity with its diffusion term) builds the
 //!             neighbour lists ─ p_i = EOS(ρ_i) ─ wall pressures (Adami et al. 2012) ─ forces
-//! advance(Δt): integrate ─ shifting ─ reflection ─ stability check; a continuity density
-//!             follows at the next compute, from the new velocities
+//! advance(Δt): floating bodies (body_loads.rs) ─ solids placed ─ integrate ─ shifting ─
+//!             reflection ─ stability check; a continuity density follows at the next
+//!             compute, from the new velocities
 //! ```
 
 use super::fluid_system::{delegate_to_system, FluidSystem};
@@ -272,8 +273,10 @@ impl<K: KernelSet> Stepper for Wcsph<K> {
     }
 
     fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
-        let dt = dt as Real;
-        // the walls at the new time, then the particles (their backstop against them)
+        let (dt64, dt) = (dt, dt as Real);
+        // the floating bodies by this step's loads, the walls at the new time, then the
+        // particles (their backstop against them)
+        self.sys.advance_bodies(dt64, false);
         self.sys.place_solids(time);
         let moved = self.sys.move_particles(dt, false, step, time);
         if self.sys.setup.density.continuity() {

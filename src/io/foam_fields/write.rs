@@ -1,4 +1,5 @@
-//! Writing field files, `uniform/time`, `uniform/sph` and the one-cell mesh, each through a
+//! Writing field files, `uniform/time`, `uniform/sph`, other `uniform/` dictionaries and the
+//! one-cell mesh, each through a
 //! temporary name ([`crate::io::write_atomic_with`]).
 
 use super::{stored_path, WriteFormat};
@@ -226,6 +227,19 @@ pub fn write_uniform_sph(
     write_atomic_with(path, |w| {
         header(w, WriteFormat::Ascii, "dictionary", location, "sph")?;
         writeln!(w, "particleSpacing {spacing:?};\nparticleMass    {mass:?};")
+    })
+}
+
+/// Writes a dictionary `<time>/uniform/<object>` whose entries (after the header) are `body`.
+pub fn write_uniform_dict(
+    path: &Path,
+    location: &str,
+    object: &str,
+    body: &str,
+) -> Result<(), IoError> {
+    write_atomic_with(path, |w| {
+        header(w, WriteFormat::Ascii, "dictionary", location, object)?;
+        write!(w, "{body}")
     })
 }
 

@@ -5,9 +5,11 @@
 //! particle series whole again at a restart ([`rebuild_series`]).
 //!
 //! A time folder `<time>/` holds `uniform/time` (the exact time, step index and step),
-//! `uniform/sph` (the spacing and mass the particles were seeded with) and the cloud's fields
-//! in `lagrangian/<cloud>/` ([`super::foam_fields`]).
+//! `uniform/sph` (the spacing and mass the particles were seeded with), with floating bodies
+//! `uniform/rigidBodyMotionState` (their state, [`rigid_bodies`]), and the cloud's fields in
+//! `lagrangian/<cloud>/` ([`super::foam_fields`]).
 
+pub mod rigid_bodies;
 mod series;
 mod state;
 mod writer;

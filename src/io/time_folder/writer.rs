@@ -27,8 +27,8 @@ pub fn write_particle_frame(path: &Path, ps: &ParticleSet) -> Result<()> {
     Ok(())
 }
 
-/// One state to write: the particles, `(time, step index, last step)` and the spacing and
-/// mass that `uniform/sph` records.
+/// One state to write: the particles, `(time, step index, last step)`, the spacing and
+/// mass that `uniform/sph` records, and any further `uniform/` dictionaries.
 #[derive(Debug, Clone, Copy)]
 pub struct Snapshot<'a> {
     /// The particle state.
@@ -43,6 +43,9 @@ pub struct Snapshot<'a> {
     pub spacing: Real,
     /// Particle mass \[kg\].
     pub mass: Real,
+    /// Further dictionaries of `uniform/`: `(object name, entries)` (the floating bodies'
+    /// state, [`super::rigid_bodies`]).
+    pub uniform: &'a [(&'a str, String)],
 }
 
 /// How the controlDict in force has the folders written.
@@ -225,6 +228,9 @@ fn write_folder(
         snap.dt,
     )?;
     ff::write_uniform_sph(&tmp.join("uniform/sph"), &uniform, snap.spacing, snap.mass)?;
+    for (object, body) in snap.uniform {
+        ff::write_uniform_dict(&tmp.join("uniform").join(object), &uniform, object, body)?;
+    }
     // the files are on the disk (write_atomic); their folders' entries must be too before
     // the rename publishes the folder
     for d in [

@@ -15,11 +15,17 @@
 //! * A moving obstacle is sampled alone, not with the domain walls and the other obstacles:
 //!   the combined sampling gives an overlap to the earlier solid and leaves out what lies deeper
 //!   than `layers` behind another solid, both of which would open holes once the body moves.
+//! * A floating body (`type rigidBody`) has no law of `t`: [`MovingSolids::advance_floating`]
+//!   steps its state (kick with the fluid's load and gravity, contact, drift) before the step's
+//!   `place`, which then places it where its state has it. The pose is still computed from the
+//!   state alone, so a restart from the state of a time folder continues bit for bit.
 
 use super::particles_akinci2012::BoundaryParticles;
 use super::sampling_cut_cell::{sample, Samples};
 use crate::geometry::{Solid, WallPose, Walls};
 use crate::math::{Aabb, Mat3, Real, Vec3};
+use crate::solver::motion::contact::{self, Float};
+use crate::solver::motion::rigid_body::RigidState;
 use crate::solver::motion::{BodyMotion, DVec3, Kinematics};
 use rayon::prelude::*;
 
@@ -85,6 +91,8 @@ pub struct MovingSolids {
     pub time: f64,
     /// Every sample's acceleration [m/s²] (the samples' order; zero at rest).
     pub accel: Vec<Vec3>,
+    /// The floating bodies' states (index: body; `None` for a prescribed motion).
+    rigid: Vec<Option<RigidState>>,
 }
 
 impl MovingSolids {
@@ -95,7 +103,12 @@ impl MovingSolids {
             body_of[m.obstacle + 1] = Some(i);
         }
         let states = bodies.iter().map(|m| Kinematics::rest(m.centre)).collect();
+        let rigid = bodies
+            .iter()
+            .map(|m| m.law.rigid_body().map(|b| b.initial_state()))
+            .collect();
         Self {
+            rigid,
             bodies,
             body_of,
             x0: b.x.clone(),
@@ -125,7 +138,12 @@ impl MovingSolids {
         solid_v: &mut Vec<Vec3>,
     ) {
         self.time = t;
-        self.states = self.bodies.iter().map(|m| m.at(t)).collect();
+        self.states = (self.bodies.iter().zip(&self.rigid))
+            .map(|(m, r)| match (m.law.rigid_body(), r) {
+                (Some(b), Some(st)) => b.kinematics(st),
+                _ => m.at(t),
+            })
+            .collect();
         let (states, body_of) = (&self.states, &self.body_of);
         let (x0, owner0) = (&self.x0, &self.owner0);
         self.xs.clear();
@@ -164,6 +182,70 @@ impl MovingSolids {
         walls.poses = vec![None; walls.obstacles.len()];
         for (m, s) in self.bodies.iter().zip(states) {
             walls.poses[m.obstacle] = Some(wall_pose(s));
+        }
+    }
+
+    /// Whether any body floats (`type rigidBody`).
+    pub fn has_floating(&self) -> bool {
+        self.rigid.iter().any(Option::is_some)
+    }
+
+    /// Per solid (0 the domain walls, `k + 1` obstacle `k`): whether it is a floating body.
+    pub fn floating_solids(&self) -> Vec<bool> {
+        let mut out = vec![false; self.body_of.len()];
+        for (m, r) in self.bodies.iter().zip(&self.rigid) {
+            out[m.obstacle + 1] = r.is_some();
+        }
+        out
+    }
+
+    /// The floating bodies' names and states, in body order.
+    pub fn rigid_states(&self) -> Vec<(&str, RigidState)> {
+        (self.bodies.iter().zip(&self.rigid))
+            .filter_map(|(m, r)| r.map(|st| (m.name.as_str(), st)))
+            .collect()
+    }
+
+    /// Sets the state of the floating body `name` (a restart); `false` when there is none.
+    pub fn set_rigid_state(&mut self, name: &str, st: RigidState) -> bool {
+        match self.bodies.iter().position(|m| m.name == name) {
+            Some(k) if self.rigid[k].is_some() => {
+                self.rigid[k] = Some(st);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Steps the floating bodies by `dt` to the step's end: each kicked by its load
+    /// `load_of(solid)` (force and moment about the origin, from the fluid: [N], [N m]) and
+    /// gravity `g`, then the contacts between them and with the `walls` where they stand now
+    /// (`(margin, clearance)`: [`contact::find`]), then the drift. Call it before
+    /// [`MovingSolids::place`] of the step's end time.
+    pub fn advance_floating(
+        &mut self,
+        dt: f64,
+        load_of: impl Fn(usize) -> (DVec3, DVec3),
+        walls: &Walls,
+        g: DVec3,
+        (margin, clearance): (Real, Real),
+    ) {
+        let mut floats: Vec<Float> = Vec::new();
+        for (m, r) in self.bodies.iter().zip(self.rigid.iter_mut()) {
+            let (Some(body), Some(state)) = (m.law.rigid_body(), r.as_mut()) else {
+                continue;
+            };
+            let solid = m.obstacle + 1;
+            let (f, m0) = load_of(solid);
+            // the moment about the centre of mass from the one about the origin
+            let torque = m0 - state.centre.cross(&f);
+            body.kick(state, dt, &f, &torque, &g);
+            floats.push(Float { solid, body, state });
+        }
+        let contacts = contact::find(walls, &floats, margin, clearance);
+        contact::resolve(&mut floats, &contacts, dt);
+        for f in floats {
+            f.body.drift(f.state, dt);
         }
     }
 

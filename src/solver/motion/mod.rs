@@ -9,10 +9,15 @@
 //! `r = x − o − d`. The pose is a function of `t` only, never a sum of increments: a restart at
 //! `t` places every boundary sample exactly where the uninterrupted run has it.
 //!
-//! Floating bodies (`type rigidBody`) are not supported yet: the case layer refuses them.
+//! A floating body (`type rigidBody`, [`rigid_body`]) has no law of `t`: its state is
+//! integrated from the fluid's loads, gravity and contact ([`contact`]) step by step, and
+//! written in every time folder so that a restart continues bit for bit; it reports the same
+//! [`Kinematics`] to the wall model.
 
+pub mod contact;
 pub mod linear;
 pub mod oscillating;
+pub mod rigid_body;
 pub mod rotating;
 pub mod table;
 
@@ -90,17 +95,27 @@ pub enum Law {
     Rotating(rotating::Rotating),
     /// `type table`: displacement (and rotation) interpolated in a table.
     Table(table::Table),
+    /// `type rigidBody`: a floating body (its state lives in the solver).
+    RigidBody(Box<rigid_body::RigidBody>),
 }
 
 impl Law {
     /// The kinematics at `t` about the law's centre of rotation (`centre` where the law has
-    /// none of its own: the body's reference point).
+    /// none of its own: the body's reference point); a floating body's at its start.
     pub fn at(&self, t: f64, centre: DVec3) -> Kinematics {
         match self {
             Law::Linear(l) => l.at(t, centre),
             Law::Oscillating(o) => o.at(t, centre),
             Law::Rotating(r) => r.at(t),
             Law::Table(tb) => tb.at(t, centre),
+            Law::RigidBody(b) => b.kinematics(&b.initial_state()),
+        }
+    }
+    /// The floating body, for `type rigidBody`.
+    pub fn rigid_body(&self) -> Option<&rigid_body::RigidBody> {
+        match self {
+            Law::RigidBody(b) => Some(b),
+            _ => None,
         }
     }
     /// The law's name in the dictionary.
@@ -110,6 +125,7 @@ impl Law {
             Law::Oscillating(_) => oscillating::METHOD.name,
             Law::Rotating(_) => rotating::METHOD.name,
             Law::Table(_) => table::METHOD.name,
+            Law::RigidBody(_) => rigid_body::METHOD.name,
         }
     }
 }
@@ -122,7 +138,7 @@ pub struct BodyMotion {
     /// Its index among the obstacles (the solid `k + 1` of the boundary samples' owners).
     pub obstacle: usize,
     /// The reference point reported in `motion.dat`: the centre of the obstacle's bounding box
-    /// as the case gives it \[m\].
+    /// as the case gives it, a floating body's centre of mass \[m\].
     pub centre: DVec3,
     /// The law.
     pub law: Law,
@@ -149,6 +165,7 @@ pub static FAMILY: MotionFamily = MotionFamily {
         oscillating::METHOD,
         rotating::METHOD,
         table::METHOD,
+        rigid_body::METHOD,
     ],
 };
 

@@ -1,0 +1,124 @@
+//! The fluid's loads on floating bodies and the bodies' step, between the fluid's step and its
+//! position update (explicit staggered coupling):
+//!
+//! * WCSPH: the loads of the step's force pass ([`super::forces`], the same per-sample sums the
+//!   `forces` function object writes): `+m` times the fluid's boundary pressure and friction
+//!   terms, the exact reaction of what the samples exerted on the fluid for this step.
+//! * DFSPH: the wall friction of the force pass, and the pressure impulse the step's two solves
+//!   applied through the body's samples, over `Δt` ([`FluidSystem::implicit_wall_loads`], after
+//!   the solves, at the positions and with the stiffnesses they used), so again the exact
+//!   reaction of this step's fluid momentum change at the body.
+//!
+//! Then the bodies are kicked, meet their contacts and drift to the step's end
+//! ([`super::boundary::moving_solids::MovingSolids::advance_floating`]); the samples are placed
+//! there before the fluid particles move (their backstop tests the moved surfaces).
+
+use super::fluid_system::FluidSystem;
+use super::{SolidLoad, CHUNK};
+use crate::kernel::KernelSet;
+use crate::math::Real;
+use crate::solver::motion::DVec3;
+use rayon::prelude::*;
+
+/// Numbers per solid in the per-chunk sums of [`FluidSystem::implicit_wall_loads`]: force and
+/// moment about the origin.
+const COMPONENTS: usize = 6;
+
+fn d(v: &[f64; 3]) -> DVec3 {
+    DVec3::new(v[0], v[1], v[2])
+}
+
+impl<K: KernelSet> FluidSystem<K> {
+    /// The pressure load on every floating body from the implicit solves just done: per fluid
+    /// particle `i` and sample `b` of a floating body, `m ψ_b (κ_i/ρ_i + κ_b/ρ_i) ∇W_ib` with
+    /// `κ_i` both solves' summed stiffness (`kappa + kappa_v`) and `κ_b` the samples' stiffness
+    /// the solves applied (`kappa_b`), into `self.reaction` (index: solid; pressure force and
+    /// moment about the origin only). Summed per chunk in f64 and over the chunks in order.
+    pub(super) fn implicit_wall_loads(&mut self, kappa_b: &[Real]) {
+        let (Some(b), Some(m)) = (self.bnd.as_ref(), self.moving.as_ref()) else {
+            return;
+        };
+        let floating = m.floating_solids();
+        let ns = b.solids();
+        let stride = ns * COMPONENTS;
+        let n = self.ps.len();
+        let (k, bl, mass) = (&self.k, &self.bl, self.setup.mass);
+        let (x, rho, kappa, kappa_v) = (&self.ps.x, &self.ps.rho, &self.ps.kappa, &self.ps.kappa_v);
+        self.reaction_parts.clear();
+        self.reaction_parts.resize(n.div_ceil(CHUNK) * stride, 0.0);
+        self.reaction_parts
+            .par_chunks_mut(stride)
+            .enumerate()
+            .for_each(|(c, part)| {
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    if bl.len(i) == 0 {
+                        continue;
+                    }
+                    let (xi, rhoi) = (x[i], rho[i]);
+                    let ki = kappa[i] + kappa_v.get(i).copied().unwrap_or(0.0);
+                    let pi_rho2 = ki / rhoi;
+                    bl.for_each(i, |_, j| {
+                        let o = b.owner[j] as usize;
+                        if !floating[o] {
+                            return;
+                        }
+                        let xib = xi - b.x[j];
+                        let r2 = xib.norm_squared();
+                        if r2 <= 1e-24 {
+                            return;
+                        }
+                        let inv_r = 1.0 / r2.sqrt();
+                        let gw = xib * k.grad_scale(r2 * inv_r, inv_r);
+                        let kb = kappa_b.get(j).copied().unwrap_or(0.0);
+                        // as the force pass writes the loads (forces.rs, boundary_terms)
+                        let fp = gw * (b.psi[j] * (pi_rho2 + kb / rhoi)) * mass;
+                        let mp = b.x[j].cross(&fp);
+                        let at = o * COMPONENTS;
+                        for q in 0..3 {
+                            part[at + q] += fp[q] as f64;
+                            part[at + 3 + q] += mp[q] as f64;
+                        }
+                    });
+                }
+            });
+        self.reaction.clear();
+        self.reaction.resize(ns, SolidLoad::default());
+        for part in self.reaction_parts.chunks(stride) {
+            for (s, load) in self.reaction.iter_mut().enumerate() {
+                let v = &part[s * COMPONENTS..(s + 1) * COMPONENTS];
+                for q in 0..3 {
+                    load.pressure[q] += v[q];
+                    load.pressure_moment[q] += v[3 + q];
+                }
+            }
+        }
+    }
+
+    /// Steps the floating bodies by `dt` (the step in double precision, as the time adds it) to
+    /// the step's end with this step's loads: the force
+    /// pass's (`self.loads`), with the pressure part from [`FluidSystem::implicit_wall_loads`]
+    /// when `implicit`. Nothing without floating bodies.
+    pub(super) fn advance_bodies(&mut self, dt: f64, implicit: bool) {
+        let Some(m) = self.moving.as_mut().filter(|m| m.has_floating()) else {
+            return;
+        };
+        let (loads, reaction) = (&self.loads, &self.reaction);
+        let load_of = |s: usize| {
+            let l = loads.get(s).copied().unwrap_or_default();
+            let p = if implicit {
+                reaction.get(s).copied().unwrap_or_default()
+            } else {
+                l
+            };
+            (
+                d(&p.pressure) + d(&l.viscous),
+                d(&p.pressure_moment) + d(&l.viscous_moment),
+            )
+        };
+        let g = self.setup.g;
+        let g = DVec3::new(g.x as f64, g.y as f64, g.z as f64);
+        // contacts within a spacing of the solids' rest distance, one spacing
+        let dx = self.setup.spacing;
+        m.advance_floating(dt, load_of, &self.setup.walls, g, (dx, dx));
+    }
+}

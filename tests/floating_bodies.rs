@@ -1,0 +1,590 @@
+//! Lab notes on floating rigid bodies (issue 25: `motion { type rigidBody; }` of an obstacle in
+//! system/geometryDict).
+//!
+//! - Closed-form laws first: a body far from the water falls at g (its velocity exactly g t, its
+//!   height the scheme's sum and within ½ g t Δt of ½ g t²); the inertia of a unit cube mesh
+//!   (and of a rotated one, and of a 0.5 × 1 × 2 box mesh given its mass) equals the analytic
+//!   value; a tumbling box in vacuum keeps its angular momentum exactly and its kinetic energy
+//!   to 1e-6, and its orientation agrees with an independent RK4 of Euler's equations.
+//! - Momentum: a drop thrown at a free box in zero gravity: the fluid's and the body's momentum
+//!   together stay constant through the impact (the body's load is the exact reaction of what
+//!   its samples exert on the fluid), WCSPH and DFSPH.
+//! - Floating at rest (issue 25's done-means), WCSPH and DFSPH, Δx = 1 cm: a 10 × 4 × 10 cm box
+//!   of density 500 dropped onto 8 cm of water settles with its centre at Archimedes' height
+//!   (the water level raised by the displaced volume) within 0.15 Δx and stays upright; one of
+//!   density 1200 sinks and comes to rest on the floor, one particle spacing above it (the
+//!   contact's clearance), its height steady to 0.02 Δx and not sliding.
+//! - A restart and the thread count leave a run with a floating body bit-identical
+//!   (cases/damBreakFloatingBox, both solvers).
+//! - Bad rigidBody input is an error naming file and line.
+
+mod common;
+use common::*;
+use sphwater::case::Case;
+use sphwater::solver::motion::rigid_body::RigidState;
+use sphwater::solver::motion::{DQuat, DVec3};
+use sphwater::solver::time_step::land_on;
+use sphwater::solver::{new_stepper, Setup, Stepper};
+use std::path::{Path, PathBuf};
+
+/// The hydrostatic column case (cubic spline, Tait, continuity density, Δx = 1 cm) with its
+/// geometry replaced: `domain`, `fluid` and `obstacles` are the dictionaries' contents; pressure
+/// solver `solver`, no function objects.
+fn tank(solver: &str, domain: &str, fluid: &str, obstacles: &str) -> (tempfile::TempDir, PathBuf) {
+    let (tmp, dir) = copy_case("hydrostaticColumn");
+    std::fs::write(
+        dir.join("system/geometryDict"),
+        format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object geometryDict; }}\n\
+             domain {{ {domain} }}\n\
+             fluid {{ {fluid} }}\n\
+             obstacles {{ {obstacles} }}\n"
+        ),
+    )
+    .unwrap();
+    set_entry(
+        &dir.join("system/sphDict"),
+        "pressureSolver",
+        &format!("{{ type {solver}; }}"),
+    );
+    set_entry(&dir.join("system/controlDict"), "functions", "{}");
+    (tmp, dir)
+}
+
+/// Steps `case` with `setup` from t = 0 to `end` at the stable step (the solids placed at the
+/// start, as `sph-solve` does), calling `each` with the stepper and the time after every step.
+fn step_to(
+    case: &Case,
+    setup: Setup,
+    end: f64,
+    mut each: impl FnMut(&dyn Stepper, f64),
+) -> Box<dyn Stepper> {
+    let limits = setup.limits;
+    let ps = case.initial_particles(&setup);
+    let mut s = new_stepper(setup, ps);
+    s.place_solids(0.0);
+    s.compute();
+    let (mut t, mut step) = (0.0f64, 0u64);
+    while t < end * (1.0 - 1e-9) {
+        let (v, a) = s.extremes();
+        let (dt, lands) = land_on(t, end, limits.stable_dt(v, a));
+        let t_new = if lands { end } else { t + dt };
+        step += 1;
+        s.advance(dt, step, t_new).expect("stable");
+        t = t_new;
+        s.compute();
+        each(s.as_ref(), t);
+    }
+    s
+}
+
+/// The state of the first floating body.
+fn rigid(s: &dyn Stepper) -> RigidState {
+    s.moving_solids().unwrap().rigid_states()[0].1
+}
+
+/// The angle between the body's own vertical (its y axis as given) and the vertical \[°\].
+fn tilt(st: &RigidState) -> f64 {
+    let up = st.rot * DVec3::y();
+    up.y.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// A body high above a little water, in vacuum: `motion` is its motion dictionary's contents.
+fn vacuum_case(motion: &str) -> (tempfile::TempDir, PathBuf) {
+    tank(
+        "wcsph",
+        "min (0 0 0); max (0.3 0.6 0.3);",
+        "puddle { type box; min (0 0 0); max (0.05 0.03 0.05); }",
+        &format!(
+            "body {{ type box; min (0.2 0.4 0.2); max (0.22 0.44 0.26); motion {{ {motion} }} }}"
+        ),
+    )
+}
+
+#[test]
+fn a_body_in_vacuum_falls_at_g() {
+    let (_t, dir) = vacuum_case("type rigidBody; density 700;");
+    let case = Case::open(&dir).expect("case");
+    let setup = case.solver_setup();
+    let g = setup.g.y as f64;
+    // the centre as given (the box's f32 corners)
+    let x0 = case.motions[0].centre;
+    let y0 = x0.y;
+    // the scheme's own sum: v_k = g Σ_{i≤k} Δt_i, y_n = y0 + Σ_k Δt_k v_k
+    let (mut t_prev, mut v, mut y, mut dt_max) = (0.0f64, 0.0f64, y0, 0.0f64);
+    let mut worst_v: f64 = 0.0;
+    let s = step_to(&case, setup, 0.1, |s, t| {
+        let dt = t - t_prev;
+        t_prev = t;
+        dt_max = dt_max.max(dt);
+        v += g * dt;
+        y += dt * v;
+        let st = rigid(s);
+        worst_v = worst_v.max((st.v.y - g * t).abs());
+    });
+    let st = rigid(s.as_ref());
+    let t = t_prev;
+    let free_fall = y0 + 0.5 * g * t * t;
+    println!(
+        "after {t} s: V_y = {:.9} m/s (g t = {:.9}; worst |V_y − g t| over the steps {worst_v:.2e}), y = {:.9} m (the scheme's sum {y:.9}, ½ g t² gives {free_fall:.9}, bound ½ |g| t Δt_max = {:.2e}); x, z moved {:.1e} m, rotation {:.1e}",
+        st.v.y,
+        g * t,
+        st.centre.y,
+        0.5 * g.abs() * t * dt_max,
+        (st.centre.x - x0.x).abs().max((st.centre.z - x0.z).abs()),
+        st.rot.angle()
+    );
+    assert!(worst_v <= 1e-12);
+    assert!((st.centre.y - y).abs() <= 1e-12);
+    assert!((st.centre.y - free_fall).abs() <= 0.5 * g.abs() * t * dt_max * 1.0001);
+    assert!(st.centre.x == x0.x && st.centre.z == x0.z);
+    assert_eq!(st.rot.angle(), 0.0);
+}
+
+/// A closed triangle surface (ASCII STL) of the box `[lo, hi]` turned by `angle` about the
+/// vertical axis through its centre.
+fn box_stl(lo: [f64; 3], hi: [f64; 3], angle: f64) -> String {
+    let centre: Vec<f64> = (0..3).map(|k| 0.5 * (lo[k] + hi[k])).collect();
+    let p = |i: usize| {
+        let q = [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ];
+        let (x, z) = (q[0] - centre[0], q[2] - centre[2]);
+        let (cs, sn) = (angle.cos(), angle.sin());
+        [
+            centre[0] + cs * x + sn * z,
+            q[1],
+            centre[2] - sn * x + cs * z,
+        ]
+    };
+    // outward triangles of the cube's faces (corner i: bit 0 x, bit 1 y, bit 2 z)
+    let tris = [
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    let mut s = String::from("solid box\n");
+    for t in tris {
+        s.push_str("facet normal 0 0 0\nouter loop\n");
+        for i in t {
+            let v = p(i);
+            s.push_str(&format!("vertex {:e} {:e} {:e}\n", v[0], v[1], v[2]));
+        }
+        s.push_str("endloop\nendfacet\n");
+    }
+    s.push_str("endsolid box\n");
+    s
+}
+
+#[test]
+fn the_inertia_of_box_meshes_equals_the_analytic_value() {
+    let domain = "min (-1 -1 -1); max (3 3 3);";
+    let puddle = "puddle { type box; min (-1 -1 -1); max (-0.9 -0.9 -0.9); }";
+    let (_t, dir) = tank(
+        "wcsph",
+        domain,
+        puddle,
+        "cube { type triSurface; file \"cube.stl\"; motion { type rigidBody; density 1; } }
+         turned { type triSurface; file \"turned.stl\"; motion { type rigidBody; density 1; } }
+         brick { type triSurface; file \"brick.stl\"; motion { type rigidBody; mass 3; } }
+         block { type box; min (1.5 1.5 -0.5); max (2 2.5 1.5); motion { type rigidBody; mass 3; } }",
+    );
+    let surf = dir.join("constant/triSurface");
+    std::fs::create_dir_all(&surf).unwrap();
+    let stl = |name: &str, lo, hi, a| std::fs::write(surf.join(name), box_stl(lo, hi, a)).unwrap();
+    stl("cube.stl", [0.2, 0.2, 0.2], [1.2, 1.2, 1.2], 0.0);
+    stl("turned.stl", [1.5, -0.5, -0.5], [2.5, 0.5, 0.5], 0.5);
+    stl("brick.stl", [-0.5, 1.5, -0.5], [0.0, 2.5, 1.5], 0.0);
+    let case = Case::open(&dir).expect("case");
+    // unit cube, unit density: M = 1, I = M (1 + 1)/12 = 1/6 about every axis through its centre,
+    // in any orientation; the 0.5 × 1 × 2 box of mass 3: I = M/12 (b² + c², a² + c², a² + b²).
+    // STL stores single precision: the meshes' corners are the f32 nearest the box's (1e-7)
+    let want = [
+        ("cube", 1.0, [0.7, 0.7, 0.7], [1.0 / 6.0; 3]),
+        ("turned", 1.0, [2.0, 0.0, 0.0], [1.0 / 6.0; 3]),
+        ("brick", 3.0, [-0.25, 2.0, 0.5], [1.25, 1.0625, 0.3125]),
+        ("block", 3.0, [1.75, 2.0, 0.5], [1.25, 1.0625, 0.3125]),
+    ];
+    for (m, (name, mass, centre, diag)) in case.motions.iter().zip(want) {
+        let b = m.law.rigid_body().expect("rigidBody");
+        let want_i = nalgebra::Matrix3::from_diagonal(&DVec3::from(diag));
+        let err_i = (b.inertia - want_i).abs().max();
+        let err_c = (b.centre - DVec3::from(centre)).norm();
+        println!(
+            "{name}: mass {} kg (expected {mass}), centre {:?} (expected {centre:?}, off by {err_c:.1e} m), inertia {:?} (expected diag {diag:?}, largest difference {err_i:.1e} kg m²)",
+            b.mass,
+            b.centre.as_slice(),
+            b.inertia.as_slice()
+        );
+        assert_eq!(m.name, name);
+        assert!((b.mass - mass).abs() < 1e-6 * mass);
+        assert!(err_c < 1e-6);
+        assert!(err_i < 1e-6);
+        // the motion record reports the centre of mass
+        assert_eq!(m.centre, b.centre);
+    }
+}
+
+/// `ω̇ = I⁻¹ (−ω × I ω)` (body frame), `q̇ = ½ q (0, ω)`: one RK4 step of length `h`.
+fn rk4(q: DQuat, w: DVec3, i: DVec3, h: f64) -> (DQuat, DVec3) {
+    let f = |q: &nalgebra::Quaternion<f64>, w: &DVec3| {
+        let iw = w.component_mul(&i);
+        let dw = (-w.cross(&iw)).component_div(&i);
+        let dq = q * nalgebra::Quaternion::from_parts(0.0, *w) * 0.5;
+        (dq, dw)
+    };
+    let q0 = q.into_inner();
+    let (k1q, k1w) = f(&q0, &w);
+    let (k2q, k2w) = f(&(q0 + k1q * (h / 2.0)), &(w + k1w * (h / 2.0)));
+    let (k3q, k3w) = f(&(q0 + k2q * (h / 2.0)), &(w + k2w * (h / 2.0)));
+    let (k4q, k4w) = f(&(q0 + k3q * h), &(w + k3w * h));
+    let q1 = q0 + (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+    let w1 = w + (k1w + k2w * 2.0 + k3w * 2.0 + k4w) * (h / 6.0);
+    (DQuat::new_normalize(q1), w1)
+}
+
+#[test]
+fn torque_free_rotation_conserves_angular_momentum_and_follows_euler_s_equations() {
+    // a 2 × 4 × 6 cm box spun mostly about its intermediate axis (y): it tumbles
+    let w0 = [3.0, 20.0, 1.0];
+    let (_t, dir) = vacuum_case(&format!(
+        "type rigidBody; density 700; angularVelocity ({} {} {});",
+        w0[0], w0[1], w0[2]
+    ));
+    let case = Case::open(&dir).expect("case");
+    let b = case.motions[0].law.rigid_body().unwrap().clone();
+    let l0 = b.inertia * DVec3::from(w0);
+    let e0 = 0.5 * DVec3::from(w0).dot(&l0);
+    let (mut t_end, mut worst_l, mut worst_e) = (0.0, 0.0f64, 0.0f64);
+    let s = step_to(&case, case.solver_setup(), 0.2, |s, t| {
+        let st = rigid(s);
+        let m = &s.moving_solids().unwrap().states[0];
+        worst_l = worst_l.max((st.l - l0).norm() / l0.norm());
+        worst_e = worst_e.max((0.5 * m.omega.dot(&st.l) / e0 - 1.0).abs());
+        t_end = t;
+    });
+    let st = rigid(s.as_ref());
+    // the same motion by RK4 on Euler's equations in the box's own axes (x, y, z)
+    let moments = DVec3::new(b.inertia[(0, 0)], b.inertia[(1, 1)], b.inertia[(2, 2)]);
+    let (mut q, mut w) = (DQuat::identity(), DVec3::from(w0));
+    let n = 20_000;
+    for _ in 0..n {
+        (q, w) = rk4(q, w, moments, t_end / n as f64);
+    }
+    let diff = (q.inverse() * st.rot).angle();
+    let w_end = s.moving_solids().unwrap().states[0].omega;
+    println!(
+        "t = {t_end} s: |L − L0|/|L0| at most {worst_l:.1e} (expected 0), kinetic energy within {worst_e:.2e} of its start (expected ≤ 1e-5); orientation {:.4} rad from the start, {diff:.2e} rad from RK4 (expected ≤ 1e-4); ω at the end {:?} (RK4 {:?})",
+        st.rot.angle(),
+        w_end.as_slice(),
+        (q * w).as_slice()
+    );
+    assert!(worst_l <= 1e-14);
+    assert!(worst_e <= 1e-5);
+    assert!(st.rot.angle() > 1.0, "the box did turn");
+    assert!(diff <= 1e-4);
+}
+
+/// A drop thrown at a free box in zero gravity with `solver`: the largest change of the total
+/// momentum over the run relative to the drop's, the box's share at the end, and the backstop's
+/// catches.
+fn drop_on_a_box(solver: &str) -> (f64, f64, u64) {
+    let (_t, dir) = tank(
+        solver,
+        "min (0 0 0); max (0.3 0.2 0.2);",
+        "drop { type sphere; centre (0.08 0.1 0.1); radius 0.03; velocity (0.5 0 0); }",
+        "box { type box; min (0.13 0.07 0.07); max (0.17 0.13 0.13);
+               motion { type rigidBody; density 500; } }",
+    );
+    std::fs::write(
+        dir.join("constant/g"),
+        "FoamFile { version 2.0; format ascii; class uniformDimensionedVectorField; object g; }\n\
+         dimensions [0 1 -2 0 0 0 0];\nvalue (0 0 0);\n",
+    )
+    .unwrap();
+    let sd = dir.join("system/sphDict");
+    set_entry(&sd, "particleSpacing", "0.005");
+    set_entry(
+        &sd,
+        "equationOfState",
+        "{ type tait; gamma 7; soundSpeed 10; }",
+    );
+    let case = Case::open(&dir).expect("case");
+    let setup = case.solver_setup();
+    let mass = setup.mass as f64;
+    let big_m = case.motions[0].law.rigid_body().unwrap().mass;
+    let momentum = |s: &dyn Stepper| {
+        let fluid: DVec3 = s
+            .particles()
+            .v
+            .iter()
+            .map(|v| DVec3::new(v.x as f64, v.y as f64, v.z as f64) * mass)
+            .sum();
+        (fluid, rigid(s).v * big_m)
+    };
+    let p0 = {
+        let ps = case.initial_particles(&setup);
+        ps.v.iter()
+            .map(|v| DVec3::new(v.x as f64, v.y as f64, v.z as f64) * mass)
+            .sum::<DVec3>()
+    };
+    let mut worst: f64 = 0.0;
+    let s = step_to(&case, setup, 0.1, |s, _| {
+        let (f, b) = momentum(s);
+        worst = worst.max((f + b - p0).norm() / p0.norm());
+    });
+    let (_, b) = momentum(s.as_ref());
+    (worst, b.x / p0.x, s.wall_crossings())
+}
+
+#[test]
+fn a_drop_hitting_a_free_box_in_zero_gravity_conserves_momentum() {
+    for solver in ["wcsph", "dfsph"] {
+        let (worst, share, caught) = drop_on_a_box(solver);
+        println!(
+            "{solver}: largest |P(t) − P(0)|/|P(0)| over 0.1 s {worst:.2e} (expected ≤ 1e-6); the box carries {:.1} % of the momentum at the end; backstop catches {caught}",
+            100.0 * share
+        );
+        assert!(share > 0.05, "the drop hit the box");
+        assert!(worst <= 1e-6);
+    }
+}
+
+/// A 10 × 4 × 10 cm box of `density` released with its bottom on 8 cm of water in a 20 × 20 cm
+/// tank (Δx = 1 cm), stepped to `end` with `solver`: the body's `(t, state)` after every step
+/// and the backstop's catches (domain walls, box).
+fn drop_onto_water(solver: &str, density: f64, end: f64) -> (Vec<(f64, RigidState)>, [u64; 2]) {
+    let (_t, dir) = tank(
+        solver,
+        "min (0 0 0); max (0.2 0.16 0.2);",
+        "water { type box; min (0 0 0); max (0.2 0.08 0.2); }",
+        &format!(
+            "box {{ type box; min (0.05 0.08 0.05); max (0.15 0.12 0.15);
+                    motion {{ type rigidBody; density {density}; }} }}"
+        ),
+    );
+    let case = Case::open(&dir).expect("case");
+    let mut out = Vec::new();
+    let s = step_to(&case, case.solver_setup(), end, |s, t| {
+        out.push((t, rigid(s)))
+    });
+    let c = s.wall_crossings_by_solid();
+    (out, [c[0], c[1]])
+}
+
+#[test]
+fn a_box_of_density_500_floats_at_archimedes_height_and_stays_upright() {
+    let (dx, h0, height, area, rho_w) = (0.01, 0.08, 0.04, 0.2 * 0.2, 1000.0);
+    let (density, volume) = (500.0, 0.1 * 0.04 * 0.1);
+    // the water level raised by the displaced volume M/ρ_w; the draft (ρ_b/ρ_w) H
+    let level = h0 + density * volume / rho_w / area;
+    let want = level - density / rho_w * height + 0.5 * height;
+    for solver in ["wcsph", "dfsph"] {
+        let end = 1.5;
+        let (run, caught) = drop_onto_water(solver, density, end);
+        let last: Vec<&(f64, RigidState)> = run.iter().filter(|r| r.0 > end - 0.5).collect();
+        let mean = last.iter().map(|r| r.1.centre.y).sum::<f64>() / last.len() as f64;
+        let (lo, hi) = last.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
+            (a.min(r.1.centre.y), b.max(r.1.centre.y))
+        });
+        let first_dip = run.iter().map(|r| r.1.centre.y).fold(f64::MAX, f64::min);
+        let worst_tilt = run.iter().map(|r| tilt(&r.1)).fold(0.0, f64::max);
+        println!(
+            "{solver}: centre over the last 0.5 s: mean {mean:.5} m, Archimedes {want:.5} m (level {level:.4} m): off by {:.3} Δx (expected ≤ 0.15); swing ±{:.3} Δx (the first dip {:.2} Δx below); largest tilt {worst_tilt:.2}° (expected < 2°); backstop catches: domain walls {}, box {}",
+            (mean - want).abs() / dx,
+            0.5 * (hi - lo) / dx,
+            (want - first_dip) / dx,
+            caught[0],
+            caught[1]
+        );
+        assert!((mean - want).abs() <= 0.15 * dx);
+        // settling: the swing at the end is a fraction of the first dip
+        assert!(0.5 * (hi - lo) < 0.5 * (want - first_dip));
+        assert!(worst_tilt < 2.0);
+    }
+}
+
+#[test]
+fn a_box_of_density_1200_sinks_and_rests_on_the_floor() {
+    let (dx, height) = (0.01, 0.04);
+    // the contact's clearance: solids rest one spacing apart
+    let want = 0.5 * height + dx;
+    for solver in ["wcsph", "dfsph"] {
+        let (run, caught) = drop_onto_water(solver, 1200.0, 1.0);
+        let (t_end, st) = *run.last().unwrap();
+        let landed = run
+            .iter()
+            .find(|r| r.1.centre.y < want + 0.1 * dx)
+            .map_or(f64::NAN, |r| r.0);
+        let last: Vec<&(f64, RigidState)> = run.iter().filter(|r| r.0 > t_end - 0.3).collect();
+        let worst_y = last
+            .iter()
+            .map(|r| (r.1.centre.y - want).abs())
+            .fold(0.0, f64::max);
+        let fastest_y = last.iter().map(|r| r.1.v.y.abs()).fold(0.0, f64::max);
+        let (lo, hi) = last.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
+            (a.min(r.1.centre.y), b.max(r.1.centre.y))
+        });
+        let slid = (last[last.len() - 1].1.centre - last[0].1.centre)
+            .xz()
+            .norm();
+        let worst_tilt = run.iter().map(|r| tilt(&r.1)).fold(0.0, f64::max);
+        println!(
+            "{solver}: centre at t = {t_end} s {:.5} m, resting height {want:.5} m (H/2 + Δx); over the last 0.3 s at most {:.3} Δx off (expected ≤ 0.15) and within a band of {:.4} Δx (expected < 0.02; the contact's velocity at most {fastest_y:.1e} m/s, the kicks of the pressure noise), slid {:.3} Δx along the floor (expected < 0.2); landed at t = {landed:.3} s; largest tilt {worst_tilt:.2}°; backstop catches: domain walls {}, box {}",
+            st.centre.y,
+            worst_y / dx,
+            (hi - lo) / dx,
+            slid / dx,
+            caught[0],
+            caught[1]
+        );
+        assert!(worst_y <= 0.15 * dx);
+        assert!(hi - lo < 0.02 * dx);
+        assert!(slid < 0.2 * dx);
+        assert!(worst_tilt < 2.0);
+        // the landing squeezes the last layers out sideways, not through the floor: a few
+        // catches there at most (without the contact's clearance, 387 in DFSPH)
+        assert!(caught[0] <= 10);
+    }
+}
+
+/// damBreakFloatingBox at Δx = 12 mm with `solver` to `end`, from a restart at `half` when
+/// given, on `threads`.
+fn floating_run(
+    solver: &str,
+    end: &str,
+    half: Option<&str>,
+    threads: usize,
+) -> (tempfile::TempDir, PathBuf) {
+    let (tmp, dir) = copy_case("damBreakFloatingBox");
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "writeInterval", "0.01");
+    set_entry(&cd, "writeFormat", "ascii");
+    let sd = dir.join("system/sphDict");
+    set_entry(&sd, "particleSpacing", "0.012");
+    set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+    let opts = |n| sphwater::app::SolveOptions {
+        threads: Some(n),
+        quiet: true,
+        ..Default::default()
+    };
+    if let Some(h) = half {
+        set_entry(&cd, "endTime", h);
+        sphwater::app::run_solve(&dir, &opts(threads)).expect("solve");
+        set_entry(&cd, "startFrom", "latestTime");
+    }
+    set_entry(&cd, "endTime", end);
+    let s = sphwater::app::run_solve(&dir, &opts(threads)).expect("solve");
+    println!(
+        "{solver} floating-box run to {end} (restart at {half:?}, {threads} threads): {} steps, restarted {}",
+        s.steps, s.restarted
+    );
+    (tmp, dir)
+}
+
+#[test]
+fn a_restart_and_the_thread_count_leave_a_floating_body_run_bit_identical() {
+    for solver in ["wcsph", "dfsph"] {
+        let (_a, straight) = floating_run(solver, "0.04", None, 2);
+        let (_b, split) = floating_run(solver, "0.04", Some("0.02"), 2);
+        let (_c, one) = floating_run(solver, "0.04", None, 1);
+        let end = Path::new("0.04");
+        for f in [
+            "lagrangian/water/positions",
+            "lagrangian/water/U",
+            "lagrangian/water/rho",
+            "lagrangian/water/p",
+            "uniform/rigidBodyMotionState",
+        ] {
+            let a = std::fs::read(straight.join(end).join(f)).unwrap();
+            assert!(
+                a == std::fs::read(split.join(end).join(f)).unwrap(),
+                "{solver}: {f} differs after the restart"
+            );
+            assert!(
+                a == std::fs::read(one.join(end).join(f)).unwrap(),
+                "{solver}: {f} differs between 1 and 2 threads"
+            );
+        }
+        let last_row = |d: &Path, start: &str| {
+            let text =
+                std::fs::read_to_string(d.join(format!("postProcessing/box/{start}/motion.dat")))
+                    .unwrap();
+            text.lines().last().unwrap().to_string()
+        };
+        let (a, b) = (last_row(&straight, "0"), last_row(&split, "0.02"));
+        println!("{solver}: motion.dat, last row: straight '{a}', restarted '{b}'");
+        assert_eq!(a, b);
+        let frame = |d: &Path| std::fs::read(d.join("VTK/boundary_0004.vtu")).unwrap();
+        assert!(frame(&straight) == frame(&split) && frame(&straight) == frame(&one));
+    }
+}
+
+/// The error of opening a tank whose obstacle entry is `block` (its motion on line 5).
+fn open_error(block: &str, surface: Option<&str>) -> String {
+    let (_t, dir) = tank(
+        "wcsph",
+        "min (0 0 0); max (0.1 0.3 0.1);",
+        "column { type box; min (0 0 0); max (0.1 0.2 0.1); }",
+        block,
+    );
+    if let Some(text) = surface {
+        let surf = dir.join("constant/triSurface");
+        std::fs::create_dir_all(&surf).unwrap();
+        std::fs::write(surf.join("open.stl"), text).unwrap();
+    }
+    match Case::open(&dir) {
+        Ok(_) => panic!("the case opened: {block}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_rigid_body_input_names_file_and_line() {
+    let b = |m: &str| {
+        format!(
+            "block {{ type box; min (0.03 0.24 0.03); max (0.07 0.28 0.07);\nmotion {{ {m} }} }}"
+        )
+    };
+    // an open surface: one facet of a tetrahedron missing
+    let open = "solid t\nfacet normal 0 0 0\nouter loop\nvertex 0.02 0.22 0.02\nvertex 0.06 0.22 0.02\nvertex 0.02 0.26 0.02\nendloop\nendfacet\n\
+                facet normal 0 0 0\nouter loop\nvertex 0.02 0.22 0.02\nvertex 0.02 0.26 0.02\nvertex 0.02 0.22 0.06\nendloop\nendfacet\n\
+                facet normal 0 0 0\nouter loop\nvertex 0.02 0.22 0.02\nvertex 0.02 0.22 0.06\nvertex 0.06 0.22 0.02\nendloop\nendfacet\nendsolid t\n";
+    let cases = [
+        (b("type floating; density 500;"), None, "geometryDict:5", "unknown motion type 'floating'"),
+        (b("type rigidBody; density 0;"), None, "geometryDict:5", "density must be positive"),
+        (b("type rigidBody; density -300;"), None, "geometryDict:5", "density must be positive"),
+        (b("type rigidBody; mass 0;"), None, "geometryDict:5", "mass must be positive"),
+        (b("type rigidBody; density 500; mass 1;"), None, "geometryDict:5", "not both"),
+        (b("type rigidBody;"), None, "geometryDict:5", "needs its density"),
+        (b("type rigidBody; mass 1; momentOfInertia (1 2);"), None, "geometryDict:5", "3 numbers"),
+        (b("type rigidBody; mass 1; momentOfInertia (1 -1 1);"), None, "geometryDict:5", "positive definite"),
+        (b("type rigidBody; mass 1; accelerationRelaxation 0;"), None, "geometryDict:5", "(0, 1]"),
+        (b("type rigidBody; mass 1; constraints { c { sixDoFRigidBodyMotionConstraint hinge; } }"), None, "geometryDict:5", "unknown constraint 'hinge'"),
+        (b("type rigidBody; mass 1; constraints { c { sixDoFRigidBodyMotionConstraint line; direction (0 0 0); } }"), None, "geometryDict:5", "non-zero"),
+        (b("type rigidBody; mass 1; dampng 2;"), None, "geometryDict:5", "dampng"),
+        (
+            "block { type triSurface; file \"open.stl\";\nmotion { type rigidBody; density 500; } }".to_string(),
+            Some(open),
+            "geometryDict:4",
+            "open (a hole)",
+        ),
+    ];
+    for (block, surface, at, what) in cases {
+        let e = open_error(&block, surface);
+        println!("{e}");
+        assert!(e.contains(at), "expected the place {at} in: {e}");
+        assert!(e.contains(what), "expected '{what}' in: {e}");
+    }
+}
