@@ -588,3 +588,44 @@ fn bad_rigid_body_input_names_file_and_line() {
         assert!(e.contains(what), "expected '{what}' in: {e}");
     }
 }
+
+/// The validation runs of docs/validation.md (not run in CI: `--ignored`): the two boxes of
+/// the floating-at-rest tests for longer (3 s and 1.5 s), both solvers, each body's centre
+/// height and tilt after every step written to `floating_<solver>_<density>.csv` in the folder
+/// `$SPHWATER_VALIDATION_OUT` (default: the system's temporary folder), with the same checks.
+#[test]
+#[ignore]
+fn floating_at_rest_validation_series() {
+    let out = std::env::var_os("SPHWATER_VALIDATION_OUT")
+        .map(PathBuf::from)
+        .unwrap_or_else(std::env::temp_dir);
+    std::fs::create_dir_all(&out).unwrap();
+    let dx = 0.01;
+    for (density, end, want) in [(500.0, 3.0, 0.085), (1200.0, 1.5, 0.03)] {
+        for solver in ["wcsph", "dfsph"] {
+            let (run, caught) = drop_onto_water(solver, density, end);
+            let mut csv = String::from("t,y,tilt_deg\n");
+            for (t, st) in &run {
+                csv.push_str(&format!("{t},{},{}\n", st.centre.y, tilt(st)));
+            }
+            let path = out.join(format!("floating_{solver}_{density}.csv"));
+            std::fs::write(&path, csv).unwrap();
+            let last: Vec<&(f64, RigidState)> = run.iter().filter(|r| r.0 > end - 0.5).collect();
+            let mean = last.iter().map(|r| r.1.centre.y).sum::<f64>() / last.len() as f64;
+            let (lo, hi) = last.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
+                (a.min(r.1.centre.y), b.max(r.1.centre.y))
+            });
+            let worst_tilt = run.iter().map(|r| tilt(&r.1)).fold(0.0, f64::max);
+            println!(
+                "{solver}, density {density}, {end} s: centre over the last 0.5 s mean {mean:.5} m (expected {want:.5}: off by {:.3} Δx), swing ±{:.3} Δx, largest tilt {worst_tilt:.2}°, backstop catches domain walls {} box {}; {}",
+                (mean - want).abs() / dx,
+                0.5 * (hi - lo) / dx,
+                caught[0],
+                caught[1],
+                path.display()
+            );
+            assert!((mean - want).abs() <= 0.15 * dx);
+            assert!(worst_tilt < 2.0);
+        }
+    }
+}

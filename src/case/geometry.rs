@@ -362,7 +362,7 @@ fn read_law(md: &Dict, solid: &Solid, case_dir: &Path) -> Result<Law, FoamError>
     let Some(method) = motion::FAMILY.methods.iter().find(|m| m.name == kind) else {
         return Err(md.error_at(
             "type",
-            format!("unknown motion type '{kind}'; valid: linear, oscillating, rotating, table, rigidBody"),
+            format!("unknown motion type '{kind}'; valid: linear, oscillating, rampedOscillating, rotating, table, rigidBody"),
         ));
     };
     let mut keys = vec!["type"];
@@ -383,6 +383,18 @@ fn read_law(md: &Dict, solid: &Solid, case_dir: &Path) -> Result<Law, FoamError>
                 .map_err(bad)?,
         ),
         "rigidBody" => Law::RigidBody(Box::new(super::rigid_body::read_rigid_body(md, solid)?)),
+        "rampedOscillating" => Law::RampedOscillating(
+            motion::ramped_oscillating::RampedOscillating::new(
+                md.vector("amplitude")?,
+                md.scalar("period")?,
+                if md.contains("ramp") {
+                    Some(md.scalar("ramp")?)
+                } else {
+                    None
+                },
+            )
+            .map_err(bad)?,
+        ),
         "rotating" => Law::Rotating(
             motion::rotating::Rotating::new(
                 md.vector("origin")?,
