@@ -7,6 +7,11 @@
 #   bash tests/compare_builds.sh BASE_COMMIT            # builds BASE_COMMIT in a worktree
 #   bash tests/compare_builds.sh --bins OLD_DIR NEW_DIR # two folders holding both binaries
 #
+# With `--vtk-values` first, VTK files (.vtu, .vtp) that differ in bytes are read with pyvista
+# (the venv of postprocessing/setup_venv.sh, or $SPHWATER_VENV) and must hold the same points,
+# cells and arrays bit for bit: for a change of the VTK writer, where the layout of the XML may
+# change but no value may. Every other file must still be byte-identical.
+#
 # With a commit, the new build is this checkout's target/release (built here first).
 # Exits 1 naming the first case whose outputs differ.
 set -euo pipefail
@@ -14,6 +19,37 @@ cd "$(dirname "$0")/.."
 repo=$PWD
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+
+vtk_values=0
+if [ "${1:-}" = "--vtk-values" ]; then
+    vtk_values=1
+    shift
+    venv=${SPHWATER_VENV:-$repo/.venv}
+    [ -x "$venv/bin/python" ] || { echo "--vtk-values needs the venv ($venv): postprocessing/setup_venv.sh"; exit 1; }
+fi
+
+# `same_vtk A B`: the two VTK files hold the same points, cells and arrays, bit for bit
+same_vtk() {
+    "$venv/bin/python" - "$1" "$2" <<'PY'
+import sys
+import numpy as np
+import pyvista as pv
+a, b = (pv.read(p) for p in sys.argv[1:3])
+def same(x, y):
+    x, y = np.asarray(x), np.asarray(y)
+    return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+ok = same(a.points, b.points) and a.n_cells == b.n_cells
+ok = ok and sorted(a.point_data.keys()) == sorted(b.point_data.keys())
+ok = ok and all(same(a.point_data[k], b.point_data[k]) for k in a.point_data.keys())
+ok = ok and sorted(a.cell_data.keys()) == sorted(b.cell_data.keys())
+ok = ok and all(same(a.cell_data[k], b.cell_data[k]) for k in a.cell_data.keys())
+if hasattr(a, "faces"):
+    ok = ok and same(a.faces, b.faces)
+if hasattr(a, "celltypes"):
+    ok = ok and same(a.celltypes, b.celltypes)
+sys.exit(0 if ok else 1)
+PY
+}
 
 if [ "${1:-}" = "--bins" ]; then
     old=$(cd "$2" && pwd)
@@ -62,6 +98,21 @@ for c in cases/*/; do
 done
 runs+=("damBreak:dfsph")
 
+# `vtk_only_values_differ OLD NEW`: the only files that differ are VTK files holding the same
+# values; sets nvtk to their number
+vtk_only_values_differ() {
+    nvtk=0
+    local f
+    while read -r f; do
+        case $f in
+            *.vtu | *.vtp) same_vtk "$1/$f" "$2/$f" || { echo "values differ: $f"; return 1; }; nvtk=$((nvtk + 1)) ;;
+            *) echo "differs: $f"; return 1 ;;
+        esac
+    done < <(diff -rq -x log -x '*.log' "$1" "$2" | sed -n -E "s|^Files $1/(.*) and $2/.* differ\$|\1|p")
+    # a file only on one side is a difference too
+    ! diff -rq -x log -x '*.log' "$1" "$2" | grep -q '^Only in'
+}
+
 failed=0
 for run in "${runs[@]}"; do
     name=${run%%:*}
@@ -87,8 +138,11 @@ for run in "${runs[@]}"; do
     if diff -r -x log -x '*.log' "$work/old/$run" "$work/new/$run" >"$work/diff.txt"; then
         n=$(find "$work/new/$run" -type f | wc -l)
         echo "same $run ($n files)"
+    elif [ $vtk_values = 1 ] && vtk_only_values_differ "$work/old/$run" "$work/new/$run"; then
+        n=$(find "$work/new/$run" -type f | wc -l)
+        echo "same $run ($n files; $nvtk VTK files equal in values, not in bytes)"
     else
         echo "DIFFERENT $run:"; head -20 "$work/diff.txt"; failed=1
     fi
 done
-[ $failed = 0 ] && echo "all ${#runs[@]} runs byte-identical" || { echo "outputs differ"; exit 1; }
+[ $failed = 0 ] && echo "all ${#runs[@]} runs identical$([ $vtk_values = 1 ] && echo " (VTK files in values)" || echo " byte for byte")" || { echo "outputs differ"; exit 1; }
