@@ -35,6 +35,8 @@ pub enum Range {
     NonNegative,
     /// `lo ≤ v ≤ hi`
     Closed(f64, f64),
+    /// `lo < v ≤ hi`
+    OpenClosed(f64, f64),
     /// An integer `≥ 1`
     Count,
 }
@@ -48,6 +50,7 @@ impl Range {
                 Range::Positive => v > 0.0,
                 Range::NonNegative => v >= 0.0,
                 Range::Closed(lo, hi) => (lo..=hi).contains(&v),
+                Range::OpenClosed(lo, hi) => v > lo && v <= hi,
                 Range::Count => v >= 1.0 && v.fract() == 0.0 && v <= 1e6,
             };
         (!ok).then(|| self.describe())
@@ -59,6 +62,7 @@ impl Range {
             Range::Positive => "a positive number".into(),
             Range::NonNegative => "a number ≥ 0".into(),
             Range::Closed(lo, hi) => format!("a number in [{lo}, {hi}]"),
+            Range::OpenClosed(lo, hi) => format!("a number in ({lo}, {hi}]"),
             Range::Count => "a whole number ≥ 1".into(),
         }
     }

@@ -78,8 +78,24 @@ pub(super) fn read_rigid_body(md: &Dict, solid: &Solid) -> Result<RigidBody, Foa
     let bad = |key: &str, what: &str, v: f64| {
         md.error_at(
             key,
-            format!("motion rigidBody: {what} must be positive, found {v}"),
+            format!("motion rigidBody: {what} must be positive and finite, found {v}"),
         )
+    };
+    // a number too large for f64 (`1e999`) reads as infinity: refused with its key
+    let finite = |key: &str, v: &[f64]| {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(md.error_at(
+                key,
+                format!("motion rigidBody: {key} must be finite numbers, found {v:?}"),
+            ))
+        }
+    };
+    let vector = |key: &str, default: [f64; 3]| -> Result<DVec3, FoamError> {
+        let v = md.vector_or(key, default)?;
+        finite(key, &v)?;
+        Ok(DVec3::from(v))
     };
     let mass = match (md.contains("density"), md.contains("mass")) {
         (true, true) => {
@@ -107,11 +123,14 @@ pub(super) fn read_rigid_body(md: &Dict, solid: &Solid) -> Result<RigidBody, Foa
         }
     };
     let centre = match md.contains("centreOfMass") {
-        true => DVec3::from(md.vector("centreOfMass")?),
+        true => vector("centreOfMass", [0.0; 3])?,
         false => props.centroid,
     };
+    // six numbers are the symmetric tensor's upper triangle (as OpenFOAM's symmTensor): the
+    // off-diagonals are the tensor's components, Ixy = −∫ x y dm
     let inertia = if md.contains("momentOfInertia") {
         let v = md.scalar_list("momentOfInertia")?;
+        finite("momentOfInertia", &v)?;
         match v.len() {
             3 => DMat3::from_diagonal(&DVec3::new(v[0], v[1], v[2])),
             6 => DMat3::new(v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5]),
@@ -125,8 +144,8 @@ pub(super) fn read_rigid_body(md: &Dict, solid: &Solid) -> Result<RigidBody, Foa
     } else {
         props.inertia(mass / props.volume, &centre)
     };
-    let velocity = DVec3::from(md.vector_or("velocity", [0.0; 3])?);
-    let omega = DVec3::from(md.vector_or("angularVelocity", [0.0; 3])?);
+    let velocity = vector("velocity", [0.0; 3])?;
+    let omega = vector("angularVelocity", [0.0; 3])?;
     let points = solid.corners().into_iter().map(DVec3::from).collect();
     RigidBody::new(
         mass,

@@ -14,6 +14,10 @@ use std::path::Path;
 /// The file's name in `uniform/`.
 pub const OBJECT: &str = "rigidBodyMotionState";
 
+/// How far from 1 the length of a read orientation quaternion may be: the written ones are
+/// unit to rounding (the rotations keep them so), a damaged or hand-edited one is refused.
+const UNIT_TOLERANCE: f64 = 1e-9;
+
 /// The entries of the state file for the bodies `states` (name, state).
 pub fn state_text(states: &[(&str, RigidState)]) -> String {
     let v = |x: &DVec3| format!("({:?} {:?} {:?})", x.x, x.y, x.z);
@@ -57,14 +61,46 @@ pub fn read_state(folder: &Path, name: &str) -> Result<RigidState> {
             ),
         });
     };
+    // a damaged file is refused, not repaired: a renormalised quaternion would not continue
+    // the run bit for bit
+    let finite = |key: &str, v: &[f64]| -> Result<()> {
+        match v.iter().all(|x| x.is_finite()) {
+            true => Ok(()),
+            false => Err(b
+                .error_at(
+                    key,
+                    format!(
+                        "{key} of the floating body '{name}' must be finite numbers, found {v:?}"
+                    ),
+                )
+                .into()),
+        }
+    };
     let q = b.scalar_list("orientation")?;
     if q.len() != 4 {
         return Err(b
             .error_at("orientation", "expected a unit quaternion (w x y z)")
             .into());
     }
-    let rot = DQuat::new_unchecked(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
-    let vec = |key: &str| b.vector(key).map(DVec3::from);
+    finite("orientation", &q)?;
+    let q = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+    if (q.norm() - 1.0).abs() > UNIT_TOLERANCE {
+        return Err(b
+            .error_at(
+                "orientation",
+                format!(
+                    "the orientation of the floating body '{name}' must be a unit quaternion (w x y z), found one of length {:?} (|q| − 1 beyond {UNIT_TOLERANCE:e})",
+                    q.norm()
+                ),
+            )
+            .into());
+    }
+    let rot = DQuat::new_unchecked(q);
+    let vec = |key: &str| -> Result<DVec3> {
+        let v = b.vector(key)?;
+        finite(key, &v)?;
+        Ok(DVec3::from(v))
+    };
     Ok(RigidState {
         centre: vec("centreOfMass")?,
         rot,

@@ -64,7 +64,7 @@ pub const METHOD: Method = Method {
             "kg m²",
             Derived("the shape's at uniform density, about the centre of mass"),
             Range::Any,
-            "the inertia tensor about the centre of mass, axes as given: (Ixx Iyy Izz) or (Ixx Ixy Ixz Iyy Iyz Izz)",
+            "the inertia tensor about the centre of mass, axes as given: (Ixx Iyy Izz) or (Ixx Ixy Ixz Iyy Iyz Izz), the tensor's components (Ixy = −∫ x y dm, as OpenFOAM's symmTensor)",
         ),
         param(
             "velocity",
@@ -84,7 +84,7 @@ pub const METHOD: Method = Method {
             "accelerationRelaxation",
             "-",
             Value(1.0),
-            Range::Closed(0.0, 1.0),
+            Range::OpenClosed(0.0, 1.0),
             "the step's acceleration and torque are this fraction of the new ones plus the rest of the last step's (> 0)",
         ),
         param(
