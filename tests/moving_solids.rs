@@ -12,6 +12,10 @@
 //!   speed (impermeability), with WCSPH and DFSPH.
 //! - A restart with a moving gate is bit-identical to the straight run, and 1 and 2 threads
 //!   give the same bits.
+//! - The gate's surface series (`VTK/solids/gate.pvd`, read with vtkio): at each write time its
+//!   eight corners stand where the law puts them (to f32 rounding), its twelve triangles enclose
+//!   the gate's volume with outward normals (the divergence theorem, to 1e-5), and `U` is the law's
+//!   velocity.
 //! - Bad motion input is an error naming file and line.
 
 mod common;
@@ -318,12 +322,97 @@ fn a_restart_and_the_thread_count_leave_a_moving_gate_run_bit_identical() {
     let y: f64 = a.split_whitespace().nth(2).unwrap().parse().unwrap();
     println!("gate centre y at t = 0.04 s: {y} m, law 0.175 + 1.5·0.04 = 0.235 m");
     assert!((y - 0.235).abs() < 1e-9);
+    let surface = |d: &Path| std::fs::read(d.join("VTK/solids/gate_0004.vtp")).unwrap();
+    assert!(surface(&straight) == surface(&split) && surface(&straight) == surface(&one));
+    gate_surface_follows_the_law(&split);
     let pvd = std::fs::read_to_string(split.join("VTK/boundary.pvd")).unwrap();
     let frames = pvd.matches("<DataSet").count();
     println!(
         "VTK/boundary.pvd of the restarted run lists {frames} frames (expected 5: t = 0 … 0.04)"
     );
     assert_eq!(frames, 5);
+}
+
+/// The frames of `VTK/solids/gate.pvd` in the gate run `dir` (written every 0.01 s to 0.04 s):
+/// the gate box (0.1461 0 0)–(0.1581 0.35 0.146) lifted at 1.5 m/s along y.
+fn gate_surface_follows_the_law(dir: &Path) {
+    use vtkio::model::{Attribute, DataSet, VertexNumbers};
+    let series = std::fs::read_to_string(dir.join("VTK/solids/gate.vtp.series")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&series).expect("valid JSON");
+    let files = json["files"].as_array().expect("files");
+    println!(
+        "VTK/solids/gate.vtp.series lists {} frames (expected 5)",
+        files.len()
+    );
+    assert_eq!(files.len(), 5);
+    let (lo, hi) = ([0.1461f64, 0.0, 0.0], [0.1581f64, 0.35, 0.146]);
+    let volume = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
+    for f in files {
+        let t = f["time"].as_f64().unwrap();
+        let name = f["name"].as_str().unwrap();
+        let vtk =
+            vtkio::Vtk::import(dir.join("VTK/solids").join(name)).expect("vtkio reads the frame");
+        let DataSet::PolyData { pieces, .. } = vtk.data else {
+            panic!("{name}: not poly data")
+        };
+        let p = pieces[0].load_piece_data(None).unwrap();
+        let x: Vec<f32> = p.points.cast_into().unwrap();
+        let Some(VertexNumbers::XML { connectivity, .. }) = p.polys else {
+            panic!("{name}: no triangles")
+        };
+        let u = p
+            .data
+            .point
+            .iter()
+            .find_map(|a| match a {
+                Attribute::DataArray(d) if d.name == "U" => d.data.clone().cast_into::<f32>(),
+                _ => None,
+            })
+            .expect("U");
+        let dy = 1.5 * t;
+        // every corner of the box, moved, among the points (to f32 rounding, 1e-6 m)
+        let corner_err = (0..8)
+            .map(|i| {
+                let c = |k: usize| if i >> k & 1 == 0 { lo[k] } else { hi[k] };
+                let want = [c(0), c(1) + dy, c(2)];
+                (0..x.len() / 3)
+                    .map(|j| {
+                        (0..3)
+                            .map(|k| (x[3 * j + k] as f64 - want[k]).abs())
+                            .fold(0.0, f64::max)
+                    })
+                    .fold(f64::MAX, f64::min)
+            })
+            .fold(0.0, f64::max);
+        // the enclosed volume, Σ (a · (b × c)) / 6 over the triangles: positive when outward
+        let pt = |j: u64| {
+            let j = j as usize;
+            nalgebra::Vector3::new(x[3 * j] as f64, x[3 * j + 1] as f64, x[3 * j + 2] as f64)
+        };
+        let enclosed: f64 = connectivity
+            .chunks(3)
+            .map(|c| pt(c[0]).dot(&pt(c[1]).cross(&pt(c[2]))) / 6.0)
+            .sum();
+        let u_err = u
+            .chunks(3)
+            .map(|v| {
+                (v[0] as f64)
+                    .abs()
+                    .max((v[1] as f64 - 1.5).abs())
+                    .max((v[2] as f64).abs())
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "t = {t} s: {} points, {} triangles; corners off the law by {corner_err:.1e} m (≤ 1e-6), \
+             volume {enclosed:.6e} m³ against {volume:.6e} (≤ 1e-5 relative: f32 corners, 3e-8 m, over the 0.11 m² surface), U off (0 1.5 0) by {u_err:.1e} m/s",
+            x.len() / 3,
+            connectivity.len() / 3
+        );
+        assert_eq!((x.len() / 3, connectivity.len()), (8, 36));
+        assert!(corner_err <= 1e-6);
+        assert!((enclosed - volume).abs() <= 1e-5 * volume);
+        assert!(u_err <= 1e-6);
+    }
 }
 
 /// The error of opening the column case with the obstacle entry `block`.

@@ -1,6 +1,7 @@
 //! The two pipelines as library functions, so tests call exactly what the binaries call.
 
 pub mod progress;
+mod solid_frames;
 pub mod solve;
 pub mod surface;
 

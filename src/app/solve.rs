@@ -3,6 +3,7 @@
 //! [`crate::function_objects`].
 
 use super::progress::Progress;
+use super::solid_frames::SolidFrames;
 use crate::case::control::{Control, StartFrom, StopAt, WriteControl};
 use crate::case::foam;
 use crate::case::time_name::{folder_is, format_g, time_name};
@@ -12,7 +13,6 @@ use crate::function_objects::{self as fo, FunctionObjects};
 use crate::io::foam_fields as ff;
 use crate::io::series::Series;
 use crate::io::time_folder::{self as tf, FolderFormat, Snapshot, TimeFolderWriter};
-use crate::io::vtk::{write_particles_vtu, PointArray};
 use crate::memory::{set_stage, Stage};
 use crate::particles::ParticleSet;
 use crate::solver::pressure_solver::SolverStats;
@@ -174,22 +174,6 @@ fn check_step(
         Some(w) => Err(Error::Setup(format!("{w}: {}", cause()))),
         None => Ok(()),
     }
-}
-
-/// The boundary samples as a `.vtu` (written atomically): `psi` and the owning `solid`.
-fn write_boundary(
-    path: &Path,
-    b: &crate::solver::boundary::particles_akinci2012::BoundaryParticles,
-) -> Result<()> {
-    write_particles_vtu(
-        path,
-        &b.x,
-        &[
-            PointArray::Scalar("psi", &b.psi),
-            PointArray::Labels("solid", &b.owner),
-        ],
-    )?;
-    Ok(())
 }
 
 /// Where the particles' velocities of a run's first step came from, for [`Run::step_cause`].
@@ -354,8 +338,8 @@ struct Run {
     setup: Setup,
     stepper: Box<dyn Stepper>,
     writer: TimeFolderWriter,
-    /// The frames of the moving boundary samples (`None`: every solid at rest).
-    boundary_series: Option<Series>,
+    /// The frames of the solids that move, and the samples at the start.
+    solid_frames: SolidFrames,
     objects: FunctionObjects,
     /// The run control in force: controlDict may change under a running case.
     ctl: Control,
@@ -432,21 +416,7 @@ impl Run {
         }
         // the solids in prescribed motion where their laws have them at the start time
         stepper.place_solids(time);
-        if let Some(b) = stepper.boundary() {
-            // the boundary particles (at the start), their own file beside the fluid series
-            write_boundary(&case.dir.join("VTK").join("boundary.vtu"), b)?;
-        }
-        // moving solids: the samples in a series of their own, `VTK/boundary.pvd`
-        let boundary_series = match stepper.moving_solids() {
-            Some(_) if restarted => Some(Series::resume(
-                &case.dir.join("VTK"),
-                "boundary",
-                "vtu",
-                time,
-            )?),
-            Some(_) => Some(Series::new(&case.dir.join("VTK"), "boundary", "vtu")),
-            None => None,
-        };
+        let solid_frames = SolidFrames::open(case, stepper.as_ref(), restarted, time)?;
         set_stage(Stage::Stepping, n);
         stepper.compute();
         let now = Instant::now();
@@ -455,7 +425,7 @@ impl Run {
             setup,
             stepper,
             writer,
-            boundary_series,
+            solid_frames,
             objects,
             ctl: c.clone(),
             solid_names: std::iter::once("domain walls".to_string())
@@ -515,12 +485,8 @@ impl Run {
         if let Some(line) = &written.notice {
             self.progress.line(line);
         }
-        if let (Some(series), Some(b)) = (self.boundary_series.as_mut(), self.stepper.boundary()) {
-            // the moved samples' frame, then the series' index (both written atomically)
-            let index = series.frames.iter().filter(|f| f.time < self.t).count();
-            write_boundary(&series.frame_path(index), b)?;
-            series.push(series.frame_name(index), self.t)?;
-        }
+        // the moving solids' frames (boundary samples and surfaces), then their indices
+        self.solid_frames.write(self.stepper.as_ref(), self.t)?;
         set_stage(Stage::Stepping, self.n);
         Ok(written.name)
     }

@@ -1,0 +1,149 @@
+//! The solids' frames beside the particle series. `VTK/boundary.vtu` holds the boundary samples
+//! at the start (`psi` and the owning `solid`). With solids that move, every write time adds
+//! a frame to `VTK/boundary.pvd` (the samples where their bodies have moved them) and to one
+//! `VTK/solids/<name>.pvd` per moving obstacle (a folder of their own, so that no obstacle's
+//! name meets the particle, boundary or water-surface series): its surface (a box's twelve triangles or the
+//! mesh's own) placed by the body's pose, with the body's velocity at each vertex (`U`), so
+//! ParaView and the renders show each body where it is and how it moves. Each series has its
+//! `.vtu.series`/`.vtp.series` twin; a restart keeps the frames up to its start time.
+
+use crate::case::Case;
+use crate::error::Result;
+use crate::geometry::solids::Solid;
+use crate::io::series::Series;
+use crate::io::vtk::{write_mesh_vtp, write_particles_vtu, PointArray};
+use crate::math::{Real, Vec3};
+use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
+use crate::solver::motion::DVec3;
+use crate::solver::Stepper;
+use std::path::Path;
+
+/// The twelve triangles of a box over its corners numbered as [`Solid::corners`] numbers
+/// them (corner `i` lies at the maximum along axis `k` where bit `k` of `i` is set),
+/// counter-clockwise seen from outside, two a face.
+const BOX_TRIANGLES: [[u32; 3]; 12] = [
+    [0, 4, 6],
+    [0, 6, 2], // x = min
+    [1, 3, 7],
+    [1, 7, 5], // x = max
+    [0, 1, 5],
+    [0, 5, 4], // y = min
+    [2, 6, 7],
+    [2, 7, 3], // y = max
+    [0, 2, 3],
+    [0, 3, 1], // z = min
+    [4, 5, 7],
+    [4, 7, 6], // z = max
+];
+
+/// One moving obstacle's surface series.
+struct SurfaceSeries {
+    /// The body's index among the moving bodies (that of its kinematics).
+    body: usize,
+    /// The vertices as the geometry gives them \[m\].
+    x0: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    series: Series,
+    /// The placed vertices and their velocities (kept between writes).
+    x: Vec<Vec3>,
+    u: Vec<Vec3>,
+}
+
+/// The solids' series of a run (empty when every solid is at rest).
+pub(super) struct SolidFrames {
+    boundary: Option<Series>,
+    surfaces: Vec<SurfaceSeries>,
+}
+
+impl SolidFrames {
+    /// Writes `VTK/boundary.vtu` and opens the series of the moving solids: new ones, or, at
+    /// a restart from `time`, the existing ones with their frames up to `time`.
+    pub(super) fn open(
+        case: &Case,
+        stepper: &dyn Stepper,
+        restarted: bool,
+        time: f64,
+    ) -> Result<Self> {
+        let vtk = case.dir.join("VTK");
+        if let Some(b) = stepper.boundary() {
+            write_boundary(&vtk.join("boundary.vtu"), b)?;
+        }
+        let mut frames = Self {
+            boundary: None,
+            surfaces: Vec::new(),
+        };
+        let Some(m) = stepper.moving_solids() else {
+            return Ok(frames);
+        };
+        let series = |stem: &str, ext: &str| -> Result<Series> {
+            Ok(match restarted {
+                true => Series::resume(&vtk, stem, ext, time)?,
+                false => Series::new(&vtk, stem, ext),
+            })
+        };
+        frames.boundary = Some(series("boundary", "vtu")?);
+        let solids = vtk.join("solids");
+        if !m.bodies().is_empty() {
+            std::fs::create_dir_all(&solids).map_err(|e| crate::io::IoError::os(&solids, e))?;
+        }
+        for (body, motion) in m.bodies().iter().enumerate() {
+            let (name, solid) = &case.geometry.obstacles[motion.obstacle];
+            let (x0, triangles) = match solid {
+                Solid::Box(_) => (solid.corners(), BOX_TRIANGLES.to_vec()),
+                Solid::Mesh(mesh) => (mesh.vertices.clone(), mesh.triangles.clone()),
+            };
+            frames.surfaces.push(SurfaceSeries {
+                body,
+                x: Vec::with_capacity(x0.len()),
+                u: Vec::with_capacity(x0.len()),
+                x0,
+                triangles,
+                series: match restarted {
+                    true => Series::resume(&solids, name, "vtp", time)?,
+                    false => Series::new(&solids, name, "vtp"),
+                },
+            });
+        }
+        Ok(frames)
+    }
+
+    /// The frames of time `t`, each file then its series' indices (all written atomically).
+    pub(super) fn write(&mut self, stepper: &dyn Stepper, t: f64) -> Result<()> {
+        if let (Some(series), Some(b)) = (self.boundary.as_mut(), stepper.boundary()) {
+            let index = series.frames.iter().filter(|f| f.time < t).count();
+            write_boundary(&series.frame_path(index), b)?;
+            series.push(series.frame_name(index), t)?;
+        }
+        let Some(m) = stepper.moving_solids() else {
+            return Ok(());
+        };
+        for s in &mut self.surfaces {
+            let pose = &m.states[s.body];
+            s.x.clear();
+            s.u.clear();
+            for p in &s.x0 {
+                let x = pose.place(&DVec3::from(*p));
+                s.x.push(x.cast::<Real>());
+                s.u.push(pose.velocity_at(&x).cast::<Real>());
+            }
+            let index = s.series.frames.iter().filter(|f| f.time < t).count();
+            let path = s.series.frame_path(index);
+            write_mesh_vtp(&path, &s.x, &s.triangles, &[PointArray::Vector("U", &s.u)])?;
+            s.series.push(s.series.frame_name(index), t)?;
+        }
+        Ok(())
+    }
+}
+
+/// The boundary samples as a `.vtu` (written atomically): `psi` and the owning `solid`.
+fn write_boundary(path: &Path, b: &BoundaryParticles) -> Result<()> {
+    write_particles_vtu(
+        path,
+        &b.x,
+        &[
+            PointArray::Scalar("psi", &b.psi),
+            PointArray::Labels("solid", &b.owner),
+        ],
+    )?;
+    Ok(())
+}
