@@ -28,6 +28,7 @@ use common::*;
 use nalgebra::Rotation3;
 use sphwater::case::Case;
 use sphwater::geometry::mass_properties::MassProperties;
+use sphwater::geometry::solids::BOX_TRIANGLES;
 use sphwater::geometry::trisurface::TriSurface;
 use sphwater::solver::motion::rigid_body::RigidState;
 use sphwater::solver::motion::{DQuat, DVec3};
@@ -161,21 +162,8 @@ fn box_mesh(lo: [f64; 3], hi: [f64; 3], rot: &Rotation3<f64>) -> (Vec<[f64; 3]>,
         let x = centre + rot * (q - centre);
         [x.x, x.y, x.z]
     };
-    // outward triangles of the cube's faces (corner i: bit 0 x, bit 1 y, bit 2 z)
-    let tris = vec![
-        [0, 2, 1],
-        [1, 2, 3],
-        [4, 5, 6],
-        [5, 7, 6],
-        [0, 1, 4],
-        [1, 5, 4],
-        [2, 6, 3],
-        [3, 6, 7],
-        [0, 4, 2],
-        [2, 4, 6],
-        [1, 3, 5],
-        [3, 7, 5],
-    ];
+    // the box's outward triangles (corner i: bit 0 x, bit 1 y, bit 2 z)
+    let tris = BOX_TRIANGLES.map(|t| t.map(|i| i as usize)).to_vec();
     ((0..8).map(p).collect(), tris)
 }
 
@@ -604,18 +592,7 @@ fn floating_run(
     let sd = dir.join("system/sphDict");
     set_entry(&sd, "particleSpacing", "0.012");
     set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
-    let opts = |n| sphwater::app::SolveOptions {
-        threads: Some(n),
-        quiet: true,
-        ..Default::default()
-    };
-    if let Some(h) = half {
-        set_entry(&cd, "endTime", h);
-        sphwater::app::run_solve(&dir, &opts(threads)).expect("solve");
-        set_entry(&cd, "startFrom", "latestTime");
-    }
-    set_entry(&cd, "endTime", end);
-    let s = sphwater::app::run_solve(&dir, &opts(threads)).expect("solve");
+    let s = solve_to(&dir, end, half, threads);
     println!(
         "{solver} floating-box run to {end} (restart at {half:?}, {threads} threads): {} steps, restarted {}",
         s.steps, s.restarted

@@ -271,18 +271,7 @@ fn gate_run(end: &str, half: Option<&str>, threads: usize) -> (tempfile::TempDir
     set_entry(&cd, "writeInterval", "0.01");
     set_entry(&cd, "writeFormat", "ascii");
     set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.012");
-    let opts = |n| sphwater::app::SolveOptions {
-        threads: Some(n),
-        quiet: true,
-        ..Default::default()
-    };
-    if let Some(h) = half {
-        set_entry(&cd, "endTime", h);
-        sphwater::app::run_solve(&dir, &opts(threads)).expect("solve");
-        set_entry(&cd, "startFrom", "latestTime");
-    }
-    set_entry(&cd, "endTime", end);
-    let s = sphwater::app::run_solve(&dir, &opts(threads)).expect("solve");
+    let s = solve_to(&dir, end, half, threads);
     println!(
         "gate run to {end} (restart at {half:?}, {threads} threads): {} steps, restarted {}",
         s.steps, s.restarted

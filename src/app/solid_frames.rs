@@ -9,7 +9,7 @@
 
 use crate::case::Case;
 use crate::error::Result;
-use crate::geometry::solids::Solid;
+use crate::geometry::solids::{Solid, BOX_TRIANGLES};
 use crate::io::series::Series;
 use crate::io::vtk::{write_mesh_vtp, write_particles_vtu, PointArray};
 use crate::math::{Real, Vec3};
@@ -17,24 +17,6 @@ use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
 use crate::solver::motion::DVec3;
 use crate::solver::Stepper;
 use std::path::Path;
-
-/// The twelve triangles of a box over its corners numbered as [`Solid::corners`] numbers
-/// them (corner `i` lies at the maximum along axis `k` where bit `k` of `i` is set),
-/// counter-clockwise seen from outside, two a face.
-const BOX_TRIANGLES: [[u32; 3]; 12] = [
-    [0, 4, 6],
-    [0, 6, 2], // x = min
-    [1, 3, 7],
-    [1, 7, 5], // x = max
-    [0, 1, 5],
-    [0, 5, 4], // y = min
-    [2, 6, 7],
-    [2, 7, 3], // y = max
-    [0, 2, 3],
-    [0, 3, 1], // z = min
-    [4, 5, 7],
-    [4, 7, 6], // z = max
-];
 
 /// One moving obstacle's surface series.
 struct SurfaceSeries {
@@ -75,17 +57,14 @@ impl SolidFrames {
         let Some(m) = stepper.moving_solids() else {
             return Ok(frames);
         };
-        let series = |stem: &str, ext: &str| -> Result<Series> {
+        let series = |dir: &Path, stem: &str, ext: &str| -> Result<Series> {
             Ok(match restarted {
-                true => Series::resume(&vtk, stem, ext, time)?,
-                false => Series::new(&vtk, stem, ext),
+                true => Series::resume(dir, stem, ext, time)?,
+                false => Series::new(dir, stem, ext),
             })
         };
-        frames.boundary = Some(series("boundary", "vtu")?);
+        frames.boundary = Some(series(&vtk, "boundary", "vtu")?);
         let solids = vtk.join("solids");
-        if !m.bodies().is_empty() {
-            std::fs::create_dir_all(&solids).map_err(|e| crate::io::IoError::os(&solids, e))?;
-        }
         for (body, motion) in m.bodies().iter().enumerate() {
             let (name, solid) = &case.geometry.obstacles[motion.obstacle];
             let (x0, triangles) = match solid {
@@ -98,10 +77,7 @@ impl SolidFrames {
                 u: Vec::with_capacity(x0.len()),
                 x0,
                 triangles,
-                series: match restarted {
-                    true => Series::resume(&solids, name, "vtp", time)?,
-                    false => Series::new(&solids, name, "vtp"),
-                },
+                series: series(&solids, name, "vtp")?,
             });
         }
         Ok(frames)

@@ -81,6 +81,7 @@ impl MassProperties {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::solids::BOX_TRIANGLES;
     use crate::math::Vec3;
 
     #[test]
@@ -95,20 +96,7 @@ mod tests {
             ]
         };
         let verts: Vec<[f64; 3]> = (0..8).map(p).collect();
-        let tris = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
+        let tris = BOX_TRIANGLES.map(|t| t.map(|i| i as usize)).to_vec();
         let m = TriSurface::new(std::path::Path::new("box"), verts, tris).unwrap();
         let mesh = MassProperties::of_mesh(&m);
         let b = Aabb {

@@ -136,6 +136,24 @@ impl Solid {
     }
 }
 
+/// The twelve triangles of a box over its corners numbered as [`Solid::corners`] numbers
+/// them (corner `i` lies at the maximum along axis `k` where bit `k` of `i` is set),
+/// counter-clockwise seen from outside, two a face.
+pub const BOX_TRIANGLES: [[u32; 3]; 12] = [
+    [0, 4, 6],
+    [0, 6, 2], // x = min
+    [1, 3, 7],
+    [1, 7, 5], // x = max
+    [0, 1, 5],
+    [0, 5, 4], // y = min
+    [2, 6, 7],
+    [2, 7, 3], // y = max
+    [0, 2, 3],
+    [0, 3, 1], // z = min
+    [4, 5, 7],
+    [4, 7, 6], // z = max
+];
+
 /// The solid surfaces of a case.
 #[derive(Debug, Clone)]
 pub struct Walls {

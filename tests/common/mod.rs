@@ -88,6 +88,29 @@ pub fn solve(dir: &Path) -> sphwater::app::SolveSummary {
     .expect("solve")
 }
 
+/// Runs the case in `dir` quietly on `threads` to `end`, first to `half` and then restarted
+/// from its latest time when `half` is given (the restart tests' straight and split runs).
+pub fn solve_to(
+    dir: &Path,
+    end: &str,
+    half: Option<&str>,
+    threads: usize,
+) -> sphwater::app::SolveSummary {
+    let cd = dir.join("system/controlDict");
+    let opts = sphwater::app::SolveOptions {
+        threads: Some(threads),
+        quiet: true,
+        ..Default::default()
+    };
+    if let Some(h) = half {
+        set_entry(&cd, "endTime", h);
+        sphwater::app::run_solve(dir, &opts).expect("solve");
+        set_entry(&cd, "startFrom", "latestTime");
+    }
+    set_entry(&cd, "endTime", end);
+    sphwater::app::run_solve(dir, &opts).expect("solve")
+}
+
 /// Path of a built binary of this package.
 pub fn bin(name: &str) -> PathBuf {
     match name {
