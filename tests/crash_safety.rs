@@ -296,6 +296,41 @@ fn a_changed_end_time_applies_to_the_running_case() {
     assert_eq!(last.1, "0.1");
 }
 
+/// A save that truncates controlDict and writes it a moment later (an editor writing in place,
+/// `cat > controlDict`) is read once whole: no warning about the empty file in between, and the
+/// new endTime applies.
+#[test]
+fn a_controldict_saved_in_two_writes_is_read_whole() {
+    let (_tmp, dir) = tiny_case();
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "endTime", "100");
+    set_entry(&cd, "writeInterval", "0.01");
+    let child = spawn_until(&dir, "0.02");
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    let whole = fs::read_to_string(&cd)
+        .unwrap()
+        .replace("endTime 100;", "endTime 0.1;");
+    assert!(whole.contains("endTime 0.1;"));
+    fs::write(&cd, "").unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(30));
+    fs::write(&cd, &whole).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    let warned: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("cannot be used"))
+        .collect();
+    let folders = sphwater::io::time_folder::time_folders(&dir, "water").unwrap();
+    let last = folders.last().unwrap();
+    println!(
+        "controlDict emptied, then written 30 ms later: warnings {warned:?}; last folder {}",
+        last.1
+    );
+    assert!(warned.is_empty(), "{log}");
+    assert_eq!(last.1, "0.1");
+}
+
 #[test]
 fn time_names_never_replace_a_folder_of_another_time() {
     // startTime 1 with steps of 1e-6: at 6 digits 1.000001 … 1.00001 are distinct, but the

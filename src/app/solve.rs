@@ -145,6 +145,20 @@ fn modified(path: &Path) -> Option<std::time::SystemTime> {
     fs::metadata(path).and_then(|m| m.modified()).ok()
 }
 
+/// How long a changed file must stay unchanged before it is read: an editor or a script that
+/// truncates the file and then writes it would otherwise be read half-written, between the two.
+const SETTLE: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// Whether a file modified at `mtime` has been left alone for [`SETTLE`]. A modification time
+/// in the future (a clock skewed against a network file system) counts as settled, so a skew
+/// never holds an edit back for good.
+fn settled(mtime: Option<std::time::SystemTime>) -> bool {
+    mtime.is_none_or(|m| match m.elapsed() {
+        Ok(age) => age >= SETTLE,
+        Err(_) => true,
+    })
+}
+
 /// Refuses a step that cannot make progress: not a positive finite number, too small to change
 /// `t` in f64, or (at the first step of a run) so small that the run would need more than a
 /// billion steps, which a parameter far out of range (a speed of sound of 1e20 m/s) causes.
@@ -609,7 +623,7 @@ impl Run {
             return;
         }
         let now = modified(&self.dict.0);
-        if now == self.dict.1 {
+        if now == self.dict.1 || !settled(now) {
             return;
         }
         self.dict.1 = now;
