@@ -26,6 +26,7 @@ pub mod kernel;
 pub mod math;
 pub mod memory;
 pub mod neighbors;
+pub mod parallel;
 pub mod particles;
 pub mod registry;
 pub mod solver;

@@ -155,6 +155,11 @@ impl CellGrid {
         (c.min(MAX_DIM as Real) as u32 as usize).min(self.dims[axis] - 1)
     }
 
+    /// The lattice cell of `x` per axis (points outside the box clamped into its border cells).
+    pub fn coords(&self, x: &Vec3) -> [usize; 3] {
+        [self.coord(x.x, 0), self.coord(x.y, 1), self.coord(x.z, 2)]
+    }
+
     /// Window cell coordinate: the lattice coordinate clamped into the dense window. The
     /// window's border cells are empty padding (or the lattice's own border cells), so the
     /// clamping drops no particle a lattice-wide table would have visited.
@@ -222,6 +227,35 @@ impl CellGrid {
             self.occupied = Vec::new();
             self.occ_start = Vec::new();
             self.keyed = Vec::new();
+        }
+    }
+
+    /// [`CellGrid::sort`], with the particles of each cell in ascending `keys` order (the
+    /// particles' ids): the order then depends on the positions and ids only, never on the order
+    /// the particles came in, so any subset of whole cells (a rank's subdomain with its halo,
+    /// [`crate::parallel`]) sorts into exactly the order the cells have in the whole set.
+    /// Particles mostly keep their cell from one step to the next, so each cell arrives nearly
+    /// in key order and the insertion sort costs about one comparison per particle.
+    pub fn sort_by_key(&mut self, positions: &[Vec3], keys: &[u32], perm: &mut Vec<u32>) {
+        debug_assert_eq!(positions.len(), keys.len());
+        self.sort(positions, perm);
+        let starts = if self.sparse {
+            &self.occ_start
+        } else {
+            &self.cell_start
+        };
+        for w in starts.windows(2) {
+            let (s, e) = (w[0] as usize, w[1] as usize);
+            for k in s + 1..e {
+                let v = perm[k];
+                let key = keys[v as usize];
+                let mut j = k;
+                while j > s && keys[perm[j - 1] as usize] > key {
+                    perm[j] = perm[j - 1];
+                    j -= 1;
+                }
+                perm[j] = v;
+            }
         }
     }
 

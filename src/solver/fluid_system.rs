@@ -238,9 +238,12 @@ impl<K: KernelSet> FluidSystem<K> {
         }
     }
 
-    /// Sorts the particles into cell order (every particle array permuted).
+    /// Sorts the particles into cell order, by id within a cell (every particle array
+    /// permuted): the canonical order that a subdomain's particles also take
+    /// ([`CellGrid::sort_by_key`]).
     pub(super) fn sort(&mut self) {
-        self.grid.sort(&self.ps.x, &mut self.perm);
+        self.grid
+            .sort_by_key(&self.ps.x, &self.ps.id, &mut self.perm);
         self.ps.permute(&self.perm, &mut self.scratch);
         self.acc.resize(self.ps.len(), Vec3::zeros());
     }
@@ -512,6 +515,9 @@ macro_rules! delegate_to_system {
     () => {
         fn particles(&self) -> &crate::particles::ParticleSet {
             &self.sys.ps
+        }
+        fn particles_mut(&mut self) -> &mut crate::particles::ParticleSet {
+            &mut self.sys.ps
         }
         fn accelerations(&self) -> &[crate::math::Vec3] {
             &self.sys.acc

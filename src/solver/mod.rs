@@ -276,6 +276,9 @@ pub enum SolverError {
 pub trait Stepper: Send {
     /// The particle state (cell-sorted order).
     fn particles(&self) -> &ParticleSet;
+    /// The particle state to replace: a subdomain's window after an exchange
+    /// ([`crate::parallel`]); the next [`Stepper::compute`] sorts it.
+    fn particles_mut(&mut self) -> &mut ParticleSet;
     /// Sorts, computes density, pressure and accelerations for the current state.
     fn compute(&mut self);
     /// Accelerations from the last [`Stepper::compute`].

@@ -1,0 +1,75 @@
+//! The decomposition's transport over MPI (the `mpi` crate, rsmpi, on the system's Open MPI):
+//! `MPI_Alltoall` for the message sizes, `MPI_Alltoallv` for the particles, `MPI_Allreduce`
+//! for the maxima and the integer sums.
+
+use super::Comm;
+use mpi::collective::SystemOperation;
+use mpi::datatype::{Partition, PartitionMut};
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+use mpi::Count;
+
+/// A rank of `MPI_COMM_WORLD`.
+pub struct MpiComm {
+    world: SimpleCommunicator,
+}
+
+impl MpiComm {
+    /// The world communicator of an initialised MPI universe.
+    pub fn new(world: SimpleCommunicator) -> Self {
+        Self { world }
+    }
+}
+
+impl Comm for MpiComm {
+    fn rank(&self) -> usize {
+        self.world.rank() as usize
+    }
+    fn size(&self) -> usize {
+        self.world.size() as usize
+    }
+    fn exchange(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let size = self.size();
+        let counts: Vec<Count> = out.iter().map(|m| m.len() as Count).collect();
+        let mut rcounts = vec![0 as Count; size];
+        self.world.all_to_all_into(&counts[..], &mut rcounts[..]);
+        let displs = offsets(&counts);
+        let rdispls = offsets(&rcounts);
+        let send: Vec<u8> = out.concat();
+        let total = rcounts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0u8; total];
+        {
+            let sp = Partition::new(&send[..], &counts[..], &displs[..]);
+            let mut rp = PartitionMut::new(&mut recv[..], &rcounts[..], &rdispls[..]);
+            self.world.all_to_all_varcount_into(&sp, &mut rp);
+        }
+        (0..size)
+            .map(|r| {
+                let s = rdispls[r] as usize;
+                recv[s..s + rcounts[r] as usize].to_vec()
+            })
+            .collect()
+    }
+    fn max_f64(&self, v: f64) -> f64 {
+        let mut m = 0.0f64;
+        self.world
+            .all_reduce_into(&v, &mut m, SystemOperation::max());
+        m
+    }
+    fn sum_u64(&self, v: &mut [u64]) {
+        let send = v.to_vec();
+        self.world
+            .all_reduce_into(&send[..], v, SystemOperation::sum());
+    }
+}
+
+fn offsets(counts: &[Count]) -> Vec<Count> {
+    counts
+        .iter()
+        .scan(0, |acc, &c| {
+            let s = *acc;
+            *acc += c;
+            Some(s)
+        })
+        .collect()
+}
