@@ -1,6 +1,7 @@
 //! The decomposed solver (issue 26, stage 1): damBreak stepped on 1–4 ranks (in-process, over
-//! `parallel::thread_comm`) gives every particle the serial run's state bit for bit, step after
-//! step, while the water collapses across the ranks' boxes and the boxes are cut again.
+//! `parallel::thread_comm`), with WCSPH and with DFSPH, gives every particle the serial run's
+//! state bit for bit, and takes the serial run's time steps, while the water collapses across
+//! the ranks' boxes.
 
 mod common;
 use common::{copy_case, set_entry};
@@ -24,12 +25,23 @@ fn by_id(ps: &ParticleSet) -> Vec<(u32, [u32; 8])> {
 
 #[test]
 fn wcsph_on_one_to_four_ranks_is_the_serial_run_bit_for_bit() {
+    one_to_four_ranks("{ type wcsph; }", 200);
+}
+
+/// DFSPH's solves exchange the halo's velocities after every sweep and reduce their errors
+/// exactly, so the iterations stop at the same sweep on any number of ranks.
+#[test]
+fn dfsph_on_one_to_four_ranks_is_the_serial_run_bit_for_bit() {
+    one_to_four_ranks("{ type dfsph; }", 60);
+}
+
+fn one_to_four_ranks(solver: &str, steps: u64) {
     let (_tmp, dir) = copy_case("damBreak");
     set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.01");
+    set_entry(&dir.join("system/sphDict"), "pressureSolver", solver);
     let case = Case::open(&dir).expect("case");
     let setup = case.solver_setup();
     let (particles, _) = case.try_initial_particles(&setup).expect("seeding");
-    let steps = 200u64;
     let max_dt = case.control.max_delta_t;
     // the serial run: the time loop's adjustable step without write times
     let mut serial = new_stepper(setup.clone(), particles.clone());
@@ -46,7 +58,7 @@ fn wcsph_on_one_to_four_ranks_is_the_serial_run_bit_for_bit() {
     }
     let expected = by_id(serial.particles());
     println!(
-        "serial: {} particles, {steps} steps to t = {t:.4} s",
+        "{solver} serial: {} particles, {steps} steps to t = {t:.4} s",
         expected.len()
     );
     for size in 1..=4usize {
@@ -65,6 +77,10 @@ fn wcsph_on_one_to_four_ranks_is_the_serial_run_bit_for_bit() {
                             share.rho.push(particles.rho[i]);
                             share.p.push(particles.p[i]);
                             share.id.push(particles.id[i]);
+                            if !particles.kappa.is_empty() {
+                                share.kappa.push(particles.kappa[i]);
+                                share.kappa_v.push(particles.kappa_v[i]);
+                            }
                         }
                         let mut d = Decomposed::new(&comm, setup.clone(), share).unwrap();
                         let (mut t, mut same_dt, mut windows) = (0.0f64, true, 0usize);

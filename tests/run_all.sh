@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every test of the project: formatting and lints (rustfmt, clippy with warnings as errors), the
-# Rust suite (unit, integration, validation, case smoke tests) and the Python post-processing
-# suite against freshly built binaries. Installs what it needs:
-# the sphpost package goes into .venv (editable, every version pinned by constraints.txt).
+# Rust suite (unit, integration, validation, case smoke tests), the decomposed step on 1-4 Open
+# MPI ranks, and the Python post-processing suite against freshly built binaries. Installs what
+# it needs: Open MPI from Debian's packages (as root), the sphpost package into .venv (editable,
+# every version pinned by constraints.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 echo "== cargo fmt --check, cargo clippy -D warnings"
@@ -16,6 +17,18 @@ echo "== cargo build --release"
 cargo build --release --locked --bins --examples
 echo "== cargo test --release"
 cargo test --release --locked
+echo "== MPI: the decomposed step on 1-4 Open MPI ranks (cargo feature mpi)"
+if ! command -v mpirun >/dev/null || ! command -v mpicc >/dev/null || ! ldconfig -p 2>/dev/null | grep -q 'libclang'; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        apt-get update -qq && apt-get install -y -qq libopenmpi-dev openmpi-bin libclang-dev >/dev/null
+    fi
+fi
+if command -v mpirun >/dev/null && command -v mpicc >/dev/null; then
+    cargo build --release --locked --features mpi --example mpi_step_check
+    bash tests/mpi/run_checks.sh
+else
+    echo "warning: Open MPI missing (apt-get install libopenmpi-dev openmpi-bin libclang-dev); the MPI checks are skipped" >&2
+fi
 echo "== python venv (.venv: sphpost[test], postprocessing/constraints.txt)"
 # off-screen rendering needs Mesa's EGL/GL libraries (present on the standard image)
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then

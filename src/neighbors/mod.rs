@@ -1,8 +1,10 @@
 //! Neighbour search: a uniform grid over cell-sorted particles, bounded by the particles.
 //!
 //! Every step the particles are sorted by cell with a stable counting sort (O(N), serial, so the
-//! order never depends on the thread count); the particle arrays are then permuted into that
-//! order, which makes each run of cells along x one contiguous slice of memory. A query for a
+//! order never depends on the thread count), the solver's by id within each cell
+//! ([`CellGrid::sort_by_key`]: an order of positions and ids only, the same for any subset of
+//! whole cells); the particle arrays are then permuted into that order, which makes each run of
+//! cells along x one contiguous slice of memory. A query for a
 //! point visits, for each (y, z) row of cells it touches, one contiguous slice: nine slices for
 //! the classic 27-cell query with cell size = support radius (as in Müller et al. 2003), which
 //! WCSPH uses; cells of half the support radius give 25 shorter rows with about 40 % fewer

@@ -6,6 +6,7 @@ use crate::math::Vec3;
 use crate::memory::AllocError;
 use crate::neighbors::CellGrid;
 use crate::particles::ParticleSet;
+use crate::solver::Halo;
 use crate::solver::{try_new_stepper, Setup, SolverError, Stepper};
 
 /// Rebalance when the most loaded rank owns more than this many times the mean, and 5 % more
@@ -39,6 +40,18 @@ pub struct Decomposed<'c> {
     rebalances: u64,
     /// The imbalance right after the last cut.
     balanced: f64,
+    /// Bytes this rank sent to other ranks so far.
+    sent: u64,
+    /// The velocity exchange of the implicit solves: which owned particles each rank's halo
+    /// holds, and which halo particles each rank owns (indices into the window, in its order).
+    lists: HaloLists,
+}
+
+/// Index lists of the halo exchange, per rank (see [`Decomposed`]).
+#[derive(Debug, Default)]
+struct HaloLists {
+    send: Vec<Vec<u32>>,
+    recv: Vec<Vec<u32>>,
 }
 
 impl<'c> Decomposed<'c> {
@@ -50,11 +63,6 @@ impl<'c> Decomposed<'c> {
         setup: Setup,
         particles: ParticleSet,
     ) -> Result<Self, DecomposeError> {
-        if setup.pressure_solver.implicit() {
-            return Err(DecomposeError::Unsupported(
-                "DFSPH (its solves need the halo exchanged every iteration)",
-            ));
-        }
         if !setup.motions.is_empty() {
             return Err(DecomposeError::Unsupported("moving or floating solids"));
         }
@@ -70,9 +78,18 @@ impl<'c> Decomposed<'c> {
             hi: lattice.dims(),
         };
         let implicit = setup.pressure_solver.implicit();
+        let mut particles = particles;
+        if implicit && particles.kappa.len() != particles.len() {
+            // a fresh start's warm start, as the serial stepper makes it: κ = p/ρ, κ^v = 0
+            let (rho, p) = (&particles.rho, &particles.p);
+            particles.kappa = (0..rho.len())
+                .map(|i| if rho[i] > 0.0 { p[i] / rho[i] } else { 0.0 })
+                .collect();
+            particles.kappa_v = vec![0.0; rho.len()];
+        }
         let cells: Vec<[usize; 3]> = particles.x.iter().map(|x| lattice.coords(x)).collect();
         let boxes = rcb::bisect(comm, full, &cells);
-        let window = exchange(comm, &lattice, &boxes, &particles, None, implicit);
+        let (window, _) = exchange(comm, &lattice, &boxes, &particles, None, implicit);
         let mut stepper = try_new_stepper(setup, window)?;
         stepper.compute();
         let mut d = Self {
@@ -85,22 +102,50 @@ impl<'c> Decomposed<'c> {
             implicit,
             rebalances: 0,
             balanced: 1.0,
+            sent: 0,
+            lists: HaloLists::default(),
         };
         d.mark_owned();
         Ok(d)
     }
 
+    /// Marks the window's owned particles and lists the halo exchange: both sides list the
+    /// particles in their window's order, which is the canonical order, so the k-th velocity a
+    /// rank sends is the k-th its neighbour expects.
     fn mark_owned(&mut self) {
-        let b = self.boxes[self.comm.rank()];
+        let me = self.comm.rank();
         let lattice = &self.lattice;
+        let windows: Vec<CellBox> = self.boxes.iter().map(|b| b.widened(HALO_LEVELS)).collect();
+        let size = self.comm.size();
         self.owned.clear();
-        self.owned.extend(
-            self.stepper
-                .particles()
-                .x
-                .iter()
-                .map(|x| b.contains(lattice.coords(x))),
-        );
+        let lists = &mut self.lists;
+        lists.send.resize(size, Vec::new());
+        lists.recv.resize(size, Vec::new());
+        lists
+            .send
+            .iter_mut()
+            .chain(lists.recv.iter_mut())
+            .for_each(Vec::clear);
+        // the ranks whose windows meet this box, and those whose boxes meet this window
+        let (mine_box, my_window) = (self.boxes[me], windows[me]);
+        let near: Vec<usize> = (0..size)
+            .filter(|&r| r != me && windows[r].meets(&mine_box))
+            .collect();
+        let owners: Vec<usize> = (0..size)
+            .filter(|&r| r != me && self.boxes[r].meets(&my_window))
+            .collect();
+        for (i, x) in self.stepper.particles().x.iter().enumerate() {
+            let c = lattice.coords(x);
+            let mine = mine_box.contains(c);
+            self.owned.push(mine);
+            if mine {
+                for &r in near.iter().filter(|&&r| windows[r].contains(c)) {
+                    lists.send[r].push(i as u32);
+                }
+            } else if let Some(&r) = owners.iter().find(|&&r| self.boxes[r].contains(c)) {
+                lists.recv[r].push(i as u32);
+            }
+        }
     }
 
     /// The largest speed [m/s] and acceleration [m/s²] over all ranks' owned particles: the
@@ -122,7 +167,12 @@ impl<'c> Decomposed<'c> {
     /// particles into the new windows (rebalancing first when the load is uneven) and computes
     /// the new state.
     pub fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
-        self.stepper.advance(dt, step, time)?;
+        let halo = WindowHalo {
+            comm: self.comm,
+            owned: &self.owned,
+            lists: &self.lists,
+        };
+        self.stepper.advance_with(dt, step, time, &halo)?;
         let ps = self.stepper.particles();
         let mine = select(ps, &self.owned, self.implicit);
         let cells: Vec<[usize; 3]> = mine.x.iter().map(|x| self.lattice.coords(x)).collect();
@@ -132,7 +182,7 @@ impl<'c> Decomposed<'c> {
             self.rebalances += 1;
             self.balanced = self.imbalance(&cells);
         }
-        let window = exchange(
+        let (window, sent) = exchange(
             self.comm,
             &self.lattice,
             &self.boxes,
@@ -140,6 +190,7 @@ impl<'c> Decomposed<'c> {
             Some(&cells),
             self.implicit,
         );
+        self.sent += sent;
         *self.stepper.particles_mut() = window;
         self.stepper.compute();
         self.mark_owned();
@@ -150,8 +201,10 @@ impl<'c> Decomposed<'c> {
     fn imbalance(&self, cells: &[[usize; 3]]) -> f64 {
         let size = self.comm.size();
         let mut counts = vec![0u64; size];
+        let reach = cell_bounds(cells);
+        let near: Vec<usize> = (0..size).filter(|&r| self.boxes[r].meets(&reach)).collect();
         for c in cells {
-            if let Some(r) = self.boxes.iter().position(|b| b.contains(*c)) {
+            if let Some(&r) = near.iter().find(|&&r| self.boxes[r].contains(*c)) {
                 counts[r] += 1;
             }
         }
@@ -178,6 +231,11 @@ impl<'c> Decomposed<'c> {
     /// This rank's box and everyone's.
     pub fn boxes(&self) -> &[CellBox] {
         &self.boxes
+    }
+
+    /// Bytes of particles this rank sent to the other ranks so far (halo and migration).
+    pub fn sent_bytes(&self) -> u64 {
+        self.sent
     }
 
     /// How many times the boxes were cut again.
@@ -210,7 +268,7 @@ fn select(ps: &ParticleSet, keep: &[bool], implicit: bool) -> ParticleSet {
 
 /// Sends each of `mine` (this rank's owned particles, their lattice cells `cells` when known)
 /// to every rank whose window holds its cell; returns this rank's new window (unsorted: the
-/// stepper sorts it into the canonical order).
+/// stepper sorts it into the canonical order) and the bytes sent to other ranks.
 fn exchange(
     comm: &dyn Comm,
     lattice: &CellGrid,
@@ -218,17 +276,34 @@ fn exchange(
     mine: &ParticleSet,
     cells: Option<&[[usize; 3]]>,
     implicit: bool,
-) -> ParticleSet {
+) -> (ParticleSet, u64) {
     let windows: Vec<CellBox> = boxes.iter().map(|b| b.widened(HALO_LEVELS)).collect();
     let mut out = vec![Vec::new(); comm.size()];
-    for i in 0..mine.len() {
-        let c = cells.map_or_else(|| lattice.coords(&mine.x[i]), |c| c[i]);
-        for (r, w) in windows.iter().enumerate() {
-            if w.contains(c) {
-                pack(mine, i, &mut out[r]);
-            }
+    let computed: Vec<[usize; 3]>;
+    let cells = match cells {
+        Some(c) => c,
+        None => {
+            computed = mine.x.iter().map(|x| lattice.coords(x)).collect();
+            &computed
+        }
+    };
+    // only the ranks whose windows meet these particles' cells are tested
+    let reach = cell_bounds(cells);
+    let near: Vec<usize> = (0..comm.size())
+        .filter(|&r| windows[r].meets(&reach))
+        .collect();
+    for (i, c) in cells.iter().enumerate() {
+        for &r in near.iter().filter(|&&r| windows[r].contains(*c)) {
+            pack(mine, i, &mut out[r]);
         }
     }
+    let me = comm.rank();
+    let sent = out
+        .iter()
+        .enumerate()
+        .filter(|(r, _)| *r != me)
+        .map(|(_, m)| m.len() as u64)
+        .sum();
     let got = comm.exchange(out);
     let mut window = ParticleSet::default();
     let n: usize = got.iter().map(|b| b.len() / packed_len(implicit)).sum();
@@ -236,5 +311,69 @@ fn exchange(
     for b in &got {
         unpack(b, implicit, &mut window);
     }
-    window
+    (window, sent)
+}
+
+/// The [`Halo`] of a window: owned particles by the boxes, reductions and the velocity
+/// exchange over the [`Comm`].
+struct WindowHalo<'a> {
+    comm: &'a dyn Comm,
+    owned: &'a [bool],
+    lists: &'a HaloLists,
+}
+
+impl Halo for WindowHalo<'_> {
+    fn owned(&self) -> Option<&[bool]> {
+        Some(self.owned)
+    }
+
+    fn reduce(&self, sum: u128, worst: f64, count: u64) -> (u128, f64, u64) {
+        // the sum in 32-bit limbs: each limb's total stays below 2⁶⁴ for fewer than 2³² ranks
+        let mut v = [0u64; 5];
+        for (k, l) in v.iter_mut().take(4).enumerate() {
+            *l = ((sum >> (32 * k)) & 0xffff_ffff) as u64;
+        }
+        v[4] = count;
+        self.comm.sum_u64(&mut v);
+        let total = (0..4).fold(0u128, |t, k| t + ((v[k] as u128) << (32 * k)));
+        (total, self.comm.max_f64(worst), v[4])
+    }
+
+    fn sync_velocities(&self, v: &mut [Vec3]) {
+        let out: Vec<Vec<u8>> = self
+            .lists
+            .send
+            .iter()
+            .map(|idx| {
+                let mut b = Vec::with_capacity(12 * idx.len());
+                for &i in idx {
+                    for c in v[i as usize].iter() {
+                        b.extend_from_slice(&c.to_le_bytes());
+                    }
+                }
+                b
+            })
+            .collect();
+        let got = self.comm.exchange(out);
+        for (idx, b) in self.lists.recv.iter().zip(&got) {
+            debug_assert_eq!(b.len(), 12 * idx.len());
+            for (&i, c) in idx.iter().zip(b.chunks_exact(12)) {
+                let f = |k: usize| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap());
+                v[i as usize] = Vec3::new(f(0), f(1), f(2));
+            }
+        }
+    }
+}
+
+/// The smallest box holding `cells` (an empty box when there are none).
+fn cell_bounds(cells: &[[usize; 3]]) -> CellBox {
+    let mut b = CellBox {
+        lo: [usize::MAX; 3],
+        hi: [0; 3],
+    };
+    for c in cells {
+        b.lo = std::array::from_fn(|a| b.lo[a].min(c[a]));
+        b.hi = std::array::from_fn(|a| b.hi[a].max(c[a] + 1));
+    }
+    b
 }

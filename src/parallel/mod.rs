@@ -101,6 +101,10 @@ impl CellBox {
             hi: self.hi.map(|h| h.saturating_add(n)),
         }
     }
+    /// Whether the two boxes share a cell.
+    pub fn meets(&self, other: &CellBox) -> bool {
+        (0..3).all(|a| self.lo[a] < other.hi[a] && other.lo[a] < self.hi[a])
+    }
     /// Cells in the box.
     pub fn cells(&self) -> usize {
         (0..3).map(|a| self.hi[a] - self.lo[a]).product()

@@ -35,9 +35,11 @@ impl Comm for MpiComm {
         self.world.all_to_all_into(&counts[..], &mut rcounts[..]);
         let displs = offsets(&counts);
         let rdispls = offsets(&rcounts);
-        let send: Vec<u8> = out.concat();
-        let total = rcounts.iter().map(|&c| c as usize).sum();
-        let mut recv = vec![0u8; total];
+        // one spare byte each: Open MPI refuses the dangling pointer of an empty buffer
+        let mut send: Vec<u8> = out.concat();
+        send.push(0);
+        let total: usize = rcounts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0u8; total + 1];
         {
             let sp = Partition::new(&send[..], &counts[..], &displs[..]);
             let mut rp = PartitionMut::new(&mut recv[..], &rcounts[..], &rdispls[..]);

@@ -11,7 +11,7 @@
 
 use super::fluid_system::{delegate_to_system, FluidSystem};
 use super::pressure_solver::{dfsph_bender2017, PressureSolver, SolverStats};
-use super::{Setup, SolverError, Stepper, CELL_FRACTION, CHUNK};
+use super::{Halo, Setup, SolverError, Stepper, CELL_FRACTION, CHUNK};
 use crate::kernel::KernelSet;
 use crate::math::Real;
 use crate::memory::AllocError;
@@ -106,7 +106,7 @@ impl<K: KernelSet> Dfsph<K> {
 
     /// The implicit solves of a step: divergence-free on the current velocities, then the
     /// non-pressure accelerations, then constant density on the predicted velocities.
-    fn implicit_velocities(&mut self, cfg: &dfsph_bender2017::Dfsph, dt: Real) {
+    fn implicit_velocities(&mut self, cfg: &dfsph_bender2017::Dfsph, dt: Real, halo: &dyn Halo) {
         if let (Some(b), true) = (self.sys.bnd.as_ref(), self.sys.moving.is_some()) {
             let arrays = (
                 self.sys.ps.x.as_slice(),
@@ -123,6 +123,7 @@ impl<K: KernelSet> Dfsph<K> {
             rho: &self.sys.ps.rho,
             rho0: self.sys.setup.rho0,
             vb_div: &self.vb_div,
+            halo,
         };
         let div = if cfg.divergence {
             sys.solve_divergence(
@@ -141,6 +142,8 @@ impl<K: KernelSet> Dfsph<K> {
             .par_iter_mut()
             .zip(self.sys.acc.par_iter())
             .for_each(|(v, a)| *v += a * dt);
+        // a halo particle's acceleration is its owner's only near the subdomain
+        halo.sync_velocities(&mut self.sys.ps.v);
         let dens = sys.solve_density(
             cfg,
             dt,
@@ -163,10 +166,16 @@ impl<K: KernelSet> Stepper for Dfsph<K> {
         self.sys.reduce_loads();
     }
 
-    fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
+    fn advance_with(
+        &mut self,
+        dt: f64,
+        step: u64,
+        time: f64,
+        halo: &dyn Halo,
+    ) -> Result<(), SolverError> {
         let (dt64, dt) = (dt, dt as Real);
         let cfg = self.cfg;
-        self.implicit_velocities(&cfg, dt);
+        self.implicit_velocities(&cfg, dt, halo);
         if self.sys.moving.as_ref().is_some_and(|m| m.has_floating()) {
             // the solves' pressure on the floating bodies, then their step
             self.sys.implicit_wall_loads(&self.work.wall.kappa_b);

@@ -271,6 +271,45 @@ pub enum SolverError {
     },
 }
 
+/// What an implicit solve needs beyond its own particles when they are a subdomain's window
+/// ([`crate::parallel`]): which particles it owns, sums and maxima over all ranks, and the
+/// halo's velocities from their owners after every sweep. [`Whole`] is the system that holds
+/// every particle.
+pub trait Halo {
+    /// Which of the particles count (are owned here); `None`: all.
+    fn owned(&self) -> Option<&[bool]>;
+    /// The error sums ([`fixed_point`]), the largest error and the counted particles, over all
+    /// ranks.
+    fn reduce(&self, sum: u128, worst: f64, count: u64) -> (u128, f64, u64);
+    /// Sets the halo particles' velocities to their owners' values.
+    fn sync_velocities(&self, v: &mut [Vec3]);
+}
+
+/// The [`Halo`] of a system that holds every particle: nothing to exchange.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Whole;
+
+impl Halo for Whole {
+    fn owned(&self) -> Option<&[bool]> {
+        None
+    }
+    fn reduce(&self, sum: u128, worst: f64, count: u64) -> (u128, f64, u64) {
+        (sum, worst, count)
+    }
+    fn sync_velocities(&self, _: &mut [Vec3]) {}
+}
+
+/// The scale of [`fixed_point`]: 2⁶⁴ units per unit.
+pub const FIXED_POINT_SCALE: f64 = 18_446_744_073_709_551_616.0;
+
+/// A non-negative error as an integer of 2⁻⁶⁴ units (what lies below is dropped; values above
+/// 2⁶³ saturate). Sums of these are exact, so they do not depend on the order of the terms: the
+/// same on any number of threads or ranks.
+#[inline]
+pub fn fixed_point(e: Real) -> u128 {
+    (e.max(0.0) as f64 * FIXED_POINT_SCALE) as u128
+}
+
 /// One SPH system, stepped by the time loop. The kernel is a type parameter of the
 /// implementation; this trait object is called a few times per step only.
 pub trait Stepper: Send {
@@ -287,7 +326,18 @@ pub trait Stepper: Send {
     fn extremes(&self) -> (f64, f64);
     /// Integrates by `dt` to the time `time` (the moving solids are placed there first) and
     /// checks stability.
-    fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError>;
+    fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
+        self.advance_with(dt, step, time, &Whole)
+    }
+    /// [`Stepper::advance`] of a subdomain's window: the implicit solves exchange the halo's
+    /// velocities and reduce their errors through `halo`.
+    fn advance_with(
+        &mut self,
+        dt: f64,
+        step: u64,
+        time: f64,
+        halo: &dyn Halo,
+    ) -> Result<(), SolverError>;
     /// Shepard-interpolated `(p, U, rho)` at `x` from the last computed state, the pressure
     /// with the hydrostatic correction of Adami et al. (2012, eq. 27); `None` in air.
     fn sample(&self, x: &Vec3) -> Option<(Real, Vec3, Real)>;

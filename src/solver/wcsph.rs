@@ -272,7 +272,14 @@ impl<K: KernelSet> Stepper for Wcsph<K> {
         sys.reduce_loads();
     }
 
-    fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
+    /// (WCSPH's step has no solve: a window's halo is deep enough for the whole step.)
+    fn advance_with(
+        &mut self,
+        dt: f64,
+        step: u64,
+        time: f64,
+        _: &dyn super::Halo,
+    ) -> Result<(), SolverError> {
         let (dt64, dt) = (dt, dt as Real);
         // the floating bodies by this step's loads, the walls at the new time, then the
         // particles (their backstop against them)

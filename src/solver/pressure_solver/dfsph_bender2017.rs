@@ -91,7 +91,7 @@ use crate::math::{Real, Vec3};
 use crate::neighbors::{CellGrid, NeighborLists};
 use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
 use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
-use crate::solver::{MethodContext, CHUNK};
+use crate::solver::{fixed_point, Halo, MethodContext, CHUNK, FIXED_POINT_SCALE};
 use rayon::prelude::*;
 
 /// Registry entry `dfsph`.
@@ -183,8 +183,8 @@ pub struct Work {
     q: Vec<Real>,
     /// Every particle's error of the last sweep (kg/m³ or kg/m³/s).
     err: Vec<Real>,
-    /// Per-chunk error sums and maxima.
-    parts: Vec<(f64, f64)>,
+    /// Per-chunk error sums (fixed point: exact in any order) and maxima.
+    parts: Vec<(u128, f64)>,
 }
 
 impl Work {
@@ -204,7 +204,7 @@ impl Work {
             + self.pair_gs.iter().map(|g| g.capacity() * 2).sum::<usize>()
             + self.pair_b.iter().map(|g| g.capacity() * 4).sum::<usize>()
             + self.wall.memory_bytes()
-            + self.parts.capacity() * 16
+            + self.parts.capacity() * 32
     }
 }
 
@@ -350,7 +350,7 @@ pub fn density_and_factors<K: KernelSet>(
 /// (= `Σ_j m (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_b)·∇W_ib`, `G_i` the gradient sum, `w_i` of
 /// [`wall_divergence`], `vb_div`, empty for walls at rest), turned by
 /// `stiffness(i, d_i)` into `(Δκ_i/ρ_i, error_i)`; every error goes to `err`; returns the
-/// error sum and maximum (chunk order).
+/// error sum ([`fixed_point`]) and maximum over the particles `owned` marks (all: `None`).
 #[allow(
     clippy::too_many_arguments,
     reason = "the slices a Jacobi sweep reads and writes (struct of arrays)"
@@ -361,19 +361,19 @@ fn sweep_stiffness(
     v: &[Vec3],
     (gsum, vb_div): (&[Vec3], &[Real]),
     q: &mut [Real],
-    err: &mut [Real],
-    parts: &mut Vec<(f64, f64)>,
+    (err, owned): (&mut [Real], Option<&[bool]>),
+    parts: &mut Vec<(u128, f64)>,
     stiffness: impl Fn(usize, Real) -> (Real, Real) + Sync,
-) -> (f64, f64) {
+) -> (u128, f64) {
     parts.clear();
-    parts.resize(q.len().div_ceil(CHUNK), (0.0, 0.0));
+    parts.resize(q.len().div_ceil(CHUNK), (0, 0.0));
     q.par_chunks_mut(CHUNK)
         .zip(err.par_chunks_mut(CHUNK))
         .zip(parts.par_iter_mut())
         .enumerate()
         .for_each(|(c, ((q, errs), part))| {
             let (lists, gs) = (&nl.chunks[c], &pair_gs[c]);
-            let (mut sum, mut worst) = (0.0f64, 0.0 as Real);
+            let (mut sum, mut worst) = (0u128, 0.0 as Real);
             for (l, ql) in q.iter_mut().enumerate() {
                 let i = c * CHUNK + l;
                 let xi = x[i];
@@ -389,14 +389,16 @@ fn sweep_stiffness(
                 let (qi, e) = stiffness(i, d);
                 *ql = qi;
                 errs[l] = e;
-                sum += e as f64;
-                worst = worst.max(e);
+                if owned.is_none_or(|o| o[i]) {
+                    sum += fixed_point(e);
+                    worst = worst.max(e);
+                }
             }
             *part = (sum, worst as f64);
         });
     parts
         .iter()
-        .fold((0.0, 0.0), |(s, w), p| (s + p.0, w.max(p.1)))
+        .fold((0, 0.0), |(s, w), p| (s + p.0, w.max(p.1)))
 }
 
 /// The boundary samples a Jacobi sweep reads: the lists, their cached factors `ψ_b
@@ -470,6 +472,9 @@ pub struct System<'a> {
     pub rho0: Real,
     /// `Σ_b ψ_b v_b·∇W_ib` of every particle ([`wall_divergence`]; empty: walls at rest).
     pub vb_div: &'a [Real],
+    /// The owned particles, the reductions and the halo's velocities of a subdomain
+    /// ([`crate::solver::Whole`]: every particle is here).
+    pub halo: &'a dyn Halo,
 }
 
 /// `w_i = Σ_b ψ_b v_b·∇W_ib` of every particle into `out`, from the samples' velocities `vb`
@@ -541,7 +546,7 @@ impl System<'_> {
                 v,
                 (&work.gsum, self.vb_div),
                 &mut work.q,
-                &mut work.err,
+                (&mut work.err, None),
                 &mut work.parts,
                 |i, d| {
                     let q = if compressing(i, d) {
@@ -569,15 +574,17 @@ impl System<'_> {
             v,
             kappa,
         );
+        self.halo.sync_velocities(v);
     }
 
     /// Jacobi iterations shared by both solvers: each computes every particle's stiffness
     /// increment `Δκ_i/ρ_i` and error from its divergence term `d_i` with `stiffness(i, d_i,
-    /// α_i)`, stops once `norm · Σ error ≤ tol` and `norm_worst · max error ≤ tol_worst` after
+    /// α_i)`, stops once `norm · mean error ≤ tol` and `norm_worst · max error ≤ tol_worst` after
     /// at least `min` iterations (or after `max`), and otherwise applies the increments, to the
     /// fluid and, through the extrapolation, to the walls (`scale` as in
-    /// [`sweep_velocities`]). Returns the iterations and the final `(norm · Σ, norm_worst ·
-    /// max)`.
+    /// [`sweep_velocities`]). The mean and the maximum are over every rank's owned particles
+    /// (the mean's sum exact, [`fixed_point`]). Returns the iterations and the final `(norm ·
+    /// mean, norm_worst · max)`.
     #[allow(
         clippy::too_many_arguments,
         reason = "the solver's buffers, the slices it updates and the iteration's controls"
@@ -608,16 +615,22 @@ impl System<'_> {
         let mut it = 0;
         loop {
             let g = (gsum.as_slice(), self.vb_div);
-            let (sum, worst) = sweep_stiffness(lists, self.x, v, g, q, err, parts, |i, d| {
+            let owned = self.halo.owned();
+            let e = (&mut err[..], owned);
+            let (sum, worst) = sweep_stiffness(lists, self.x, v, g, q, e, parts, |i, d| {
                 stiffness(i, d, alpha[i])
             });
-            let (mean, worst) = (norm * sum, norm_worst * worst);
+            let count = owned.map_or(v.len(), |o| o.iter().filter(|&&o| o).count());
+            let (sum, worst, count) = self.halo.reduce(sum, worst, count as u64);
+            let mean = sum as f64 / FIXED_POINT_SCALE / count.max(1) as f64;
+            let (mean, worst) = (norm * mean, norm_worst * worst);
             if (mean <= tol && worst <= tol_worst && it >= min) || it >= max {
                 return (it, mean, worst);
             }
             wall.update(q, self.rho);
             let walls = (self.bl, pair_b.as_slice(), self.xb, &*wall);
             sweep_velocities(lists, walls, self.x, self.rho, gsum, q, scale, v, kappa);
+            self.halo.sync_velocities(v);
             it += 1;
         }
     }
@@ -638,8 +651,7 @@ impl System<'_> {
             rho[i] + dt * d > rho0
         });
         let inv_dt2 = 1.0 / (dt * dt);
-        let n = self.x.len().max(1) as f64;
-        let norm = (1.0 / (n * rho0 as f64), 1.0 / rho0 as f64);
+        let norm = (1.0 / rho0 as f64, 1.0 / rho0 as f64);
         let limits = (
             cfg.max_error,
             cfg.max_error_worst,
@@ -689,11 +701,7 @@ impl System<'_> {
             kappa_v,
             |i, d| full(i) && d > 0.0,
         );
-        let n = self.x.len().max(1) as f64;
-        let norm = (
-            dt as f64 / (n * self.rho0 as f64),
-            dt as f64 / self.rho0 as f64,
-        );
+        let norm = (dt as f64 / self.rho0 as f64, dt as f64 / self.rho0 as f64);
         let limits = (cfg.max_error_v, f64::INFINITY, 1, cfg.max_iterations_v);
         let (iterations, mean, worst) = self.iterate(
             work,
