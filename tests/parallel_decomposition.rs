@@ -92,14 +92,21 @@ fn one_to_four_ranks(solver: &str, steps: u64) {
                             d.advance(dt, step, t).expect("decomposed step");
                             windows = windows.max(d.window_len());
                         }
-                        (d.owned_particles(), same_dt, windows, d.rebalances())
+                        let samples = d.stepper().boundary().map_or(0, |b| b.len());
+                        (
+                            d.owned_particles(),
+                            same_dt,
+                            windows,
+                            d.rebalances(),
+                            samples,
+                        )
                     })
                 })
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap()).collect()
         });
         let mut all = ParticleSet::default();
-        for (ps, _, _, _) in &results {
+        for (ps, ..) in &results {
             all.x.extend(&ps.x);
             all.v.extend(&ps.v);
             all.rho.extend(&ps.rho);
@@ -110,9 +117,12 @@ fn one_to_four_ranks(solver: &str, steps: u64) {
         let differing = got.iter().zip(&expected).filter(|(a, b)| a != b).count();
         let owned: Vec<usize> = results.iter().map(|r| r.0.len()).collect();
         let windows: Vec<usize> = results.iter().map(|r| r.2).collect();
+        let samples: Vec<usize> = results.iter().map(|r| r.4).collect();
+        let all_samples = serial.boundary().map_or(0, |b| b.len());
         println!(
-            "{size} ranks: owned {owned:?}, largest windows {windows:?}, rebalances {}, \
-             steps equal to the serial run's: {}, particles differing from it: {differing}",
+            "{size} ranks: owned {owned:?}, largest windows {windows:?}, boundary samples \
+             {samples:?} of {all_samples}, rebalances {}, steps equal to the serial run's: {}, \
+             particles differing from it: {differing}",
             results[0].3,
             results.iter().all(|r| r.1)
         );
@@ -125,6 +135,10 @@ fn one_to_four_ranks(solver: &str, steps: u64) {
             differing, 0,
             "{size} ranks: states differ from the serial run"
         );
+        if size > 1 {
+            // each rank holds the samples its window reaches, not all of them
+            assert!(samples.iter().all(|&s| s < all_samples), "{samples:?}");
+        }
     }
 }
 

@@ -133,6 +133,24 @@ impl CellGrid {
         self
     }
 
+    /// The region \[m\] of the cells `lo..hi` (per axis): their corners, open to infinity where
+    /// the range reaches the lattice's border cells, which hold the points outside the box.
+    pub fn region(&self, lo: [usize; 3], hi: [usize; 3]) -> (Vec3, Vec3) {
+        let (mut a, mut b) = (
+            Vec3::repeat(Real::NEG_INFINITY),
+            Vec3::repeat(Real::INFINITY),
+        );
+        for k in 0..3 {
+            if lo[k] > 0 {
+                a[k] = self.origin[k] + lo[k] as Real * self.cell;
+            }
+            if hi[k] < self.dims[k] {
+                b[k] = self.origin[k] + hi[k] as Real * self.cell;
+            }
+        }
+        (a, b)
+    }
+
     /// Cell edge length \[m\].
     pub fn cell_size(&self) -> Real {
         self.cell

@@ -23,6 +23,9 @@ pub enum DecomposeError {
     /// A buffer of the stepper.
     #[error(transparent)]
     Memory(#[from] AllocError),
+    /// The step became unstable.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
 }
 
 /// One rank's part of a decomposed system.
@@ -91,6 +94,8 @@ impl<'c> Decomposed<'c> {
         let boxes = rcb::bisect(comm, full, &cells);
         let (window, _) = exchange(comm, &lattice, &boxes, &particles, None, implicit);
         let mut stepper = try_new_stepper(setup, window)?;
+        let reach = boundary_reach(&lattice, &boxes[comm.rank()]);
+        stepper.restrict_boundary(reach.0, reach.1)?;
         stepper.compute();
         let mut d = Self {
             comm,
@@ -166,7 +171,7 @@ impl<'c> Decomposed<'c> {
     /// Integrates by `dt` to `time` ([`Stepper::advance`] over the window), exchanges the owned
     /// particles into the new windows (rebalancing first when the load is uneven) and computes
     /// the new state.
-    pub fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
+    pub fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), DecomposeError> {
         let halo = WindowHalo {
             comm: self.comm,
             owned: &self.owned,
@@ -181,6 +186,8 @@ impl<'c> Decomposed<'c> {
             self.boxes = rcb::bisect(self.comm, self.full, &cells);
             self.rebalances += 1;
             self.balanced = self.imbalance(&cells);
+            let reach = boundary_reach(&self.lattice, &self.boxes[self.comm.rank()]);
+            self.stepper.restrict_boundary(reach.0, reach.1)?;
         }
         let (window, sent) = exchange(
             self.comm,
@@ -249,9 +256,24 @@ impl<'c> Decomposed<'c> {
     }
 }
 
+/// Room for exactly `n` particles in every array (grown by pushes, they would hold up to twice
+/// that).
+fn reserve_exact(ps: &mut ParticleSet, n: usize, implicit: bool) {
+    ps.x.reserve_exact(n);
+    ps.v.reserve_exact(n);
+    ps.rho.reserve_exact(n);
+    ps.p.reserve_exact(n);
+    ps.id.reserve_exact(n);
+    if implicit {
+        ps.kappa.reserve_exact(n);
+        ps.kappa_v.reserve_exact(n);
+    }
+}
+
 /// The particles of `ps` where `keep` is set.
 fn select(ps: &ParticleSet, keep: &[bool], implicit: bool) -> ParticleSet {
     let mut out = ParticleSet::default();
+    reserve_exact(&mut out, keep.iter().filter(|&&k| k).count(), implicit);
     for (i, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
         out.x.push(ps.x[i]);
         out.v.push(ps.v[i]);
@@ -307,7 +329,7 @@ fn exchange(
     let got = comm.exchange(out);
     let mut window = ParticleSet::default();
     let n: usize = got.iter().map(|b| b.len() / packed_len(implicit)).sum();
-    window.x.reserve(n);
+    reserve_exact(&mut window, n, implicit);
     for b in &got {
         unpack(b, implicit, &mut window);
     }
@@ -376,4 +398,11 @@ fn cell_bounds(cells: &[[usize; 3]]) -> CellBox {
         b.hi = std::array::from_fn(|a| b.hi[a].max(c[a] + 1));
     }
     b
+}
+
+/// The region whose boundary samples a window's particles can reach: the window widened by one
+/// more support-wide cell.
+fn boundary_reach(lattice: &CellGrid, b: &CellBox) -> (Vec3, Vec3) {
+    let w = b.widened(HALO_LEVELS + 1);
+    lattice.region(w.lo, w.hi)
 }

@@ -238,6 +238,36 @@ impl<K: KernelSet> FluidSystem<K> {
         }
     }
 
+    /// Samples the solids at rest again and keeps the samples inside `lo`–`hi`: a subdomain's
+    /// share ([`crate::parallel`]), on the lattice and in the order of the whole set. Nothing
+    /// without boundary particles; refused with moving solids (the decomposition refuses them).
+    pub(super) fn restrict_boundary(&mut self, lo: Vec3, hi: Vec3) -> Result<(), AllocError> {
+        let st = &self.setup;
+        let Boundary::Particles { layers } = st.boundary else {
+            return Ok(());
+        };
+        assert!(self.moving.is_none(), "moving solids are not decomposed");
+        let Some(old) = self.bnd.as_ref() else {
+            return Ok(());
+        };
+        let gather = old.gathers();
+        let mut b = BoundaryParticles::sample_solids(
+            &st.walls.domain,
+            &st.walls.obstacles,
+            st.spacing,
+            layers,
+            st.mass,
+            self.grid.cell_size(),
+            st.h,
+        )?;
+        b.retain_within(lo, hi);
+        if gather {
+            b.enable_gather()?;
+        }
+        self.bnd = Some(b);
+        Ok(())
+    }
+
     /// Sorts the particles into cell order, by id within a cell (every particle array
     /// permuted): the canonical order that a subdomain's particles also take
     /// ([`CellGrid::sort_by_key`]).
@@ -518,6 +548,13 @@ macro_rules! delegate_to_system {
         }
         fn particles_mut(&mut self) -> &mut crate::particles::ParticleSet {
             &mut self.sys.ps
+        }
+        fn restrict_boundary(
+            &mut self,
+            lo: crate::math::Vec3,
+            hi: crate::math::Vec3,
+        ) -> Result<(), crate::memory::AllocError> {
+            self.sys.restrict_boundary(lo, hi)
         }
         fn accelerations(&self) -> &[crate::math::Vec3] {
             &self.sys.acc

@@ -318,6 +318,10 @@ pub trait Stepper: Send {
     /// The particle state to replace: a subdomain's window after an exchange
     /// ([`crate::parallel`]); the next [`Stepper::compute`] sorts it.
     fn particles_mut(&mut self) -> &mut ParticleSet;
+    /// Keeps only the boundary samples inside `lo`–`hi` (a subdomain's reach), sampled again
+    /// from the solids so that a box that moved gets its new samples; the same lattice and
+    /// order as the whole set. Solids at rest only.
+    fn restrict_boundary(&mut self, lo: Vec3, hi: Vec3) -> Result<(), crate::memory::AllocError>;
     /// Sorts, computes density, pressure and accelerations for the current state.
     fn compute(&mut self);
     /// Accelerations from the last [`Stepper::compute`].

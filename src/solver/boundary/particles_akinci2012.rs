@@ -177,10 +177,46 @@ impl BoundaryParticles {
         }
     }
 
+    /// Keeps the samples inside the box `lo`–`hi` (a subdomain's reach), in their order and on
+    /// the same lattice, so every query inside the box finds the same samples in the same order
+    /// as before ([`crate::parallel`]).
+    pub fn retain_within(&mut self, lo: Vec3, hi: Vec3) {
+        let keep: Vec<bool> = self
+            .x
+            .iter()
+            .map(|x| (0..3).all(|a| lo[a] <= x[a] && x[a] <= hi[a]))
+            .collect();
+        fn marked<T: Copy>(v: &[T], keep: &[bool]) -> Vec<T> {
+            v.iter()
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .map(|(x, _)| *x)
+                .collect()
+        }
+        let (x, psi, owner) = (
+            marked(&self.x, &keep),
+            marked(&self.psi, &keep),
+            marked(&self.owner, &keep),
+        );
+        let n = x.len();
+        (self.x, self.psi, self.owner) = (Vec::new(), Vec::new(), Vec::new());
+        self.p = vec![0.0; n];
+        self.p_over_rho2 = vec![0.0; n];
+        self.active = vec![false; n];
+        self.soa = SoaPositions::default();
+        self.resort_from(&x, &psi, &owner, &mut Vec::new());
+    }
+
     /// A grid over the box `lo`–`hi` instead of the samples' bounding box (for samples that
     /// move); call [`BoundaryParticles::resort_from`] after it.
     pub fn widen_grid(&mut self, lo: Vec3, hi: Vec3) {
         self.grid = CellGrid::new(lo, hi, self.grid.cell_size());
+    }
+
+    /// Whether the samples keep their positions by component for the vector scan
+    /// ([`BoundaryParticles::enable_gather`]).
+    pub fn gathers(&self) -> bool {
+        self.gather
     }
 
     /// Number of solids (the domain walls and every obstacle): one more than the largest owner.
