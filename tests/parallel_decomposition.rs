@@ -25,20 +25,43 @@ fn by_id(ps: &ParticleSet) -> Vec<(u32, [u32; 8])> {
 
 #[test]
 fn wcsph_on_one_to_four_ranks_is_the_serial_run_bit_for_bit() {
-    one_to_four_ranks("{ type wcsph; }", 200);
+    let rebalanced = one_to_four_ranks("damBreak", &[("particleSpacing", "0.01")], 200);
+    assert!(rebalanced > 0, "no rank count cut its boxes again");
 }
 
 /// DFSPH's solves exchange the halo's velocities after every sweep and reduce their errors
 /// exactly, so the iterations stop at the same sweep on any number of ranks.
 #[test]
 fn dfsph_on_one_to_four_ranks_is_the_serial_run_bit_for_bit() {
-    one_to_four_ranks("{ type dfsph; }", 60);
+    let edits = [
+        ("particleSpacing", "0.01"),
+        ("pressureSolver", "{ type dfsph; }"),
+    ];
+    let rebalanced = one_to_four_ranks("damBreak", &edits, 60);
+    assert!(rebalanced > 0, "no rank count cut its boxes again");
 }
 
-fn one_to_four_ranks(solver: &str, steps: u64) {
-    let (_tmp, dir) = copy_case("damBreak");
-    set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.01");
-    set_entry(&dir.join("system/sphDict"), "pressureSolver", solver);
+/// The deepest chain of passes the methods have: no-slip walls (the samples' mirrored
+/// velocities), Lind et al.'s shifting (the concentration's gradient) and a closed-surface
+/// obstacle, on the cylinder case.
+#[test]
+fn shifting_no_slip_and_a_mesh_obstacle_on_one_to_four_ranks_are_the_serial_run() {
+    let edits = [
+        ("wallFriction", "{ type noSlip; }"),
+        ("particleShifting", "{ type lind2012; }"),
+    ];
+    one_to_four_ranks("damBreakCylinder", &edits, 150);
+}
+
+/// Steps `case` (with `edits` to its sphDict) serially and on 1–4 ranks, asserts the ranks'
+/// particles and time steps are the serial run's bit for bit, and returns how many rank counts
+/// cut their boxes again.
+fn one_to_four_ranks(case: &str, edits: &[(&str, &str)], steps: u64) -> usize {
+    let (_tmp, dir) = copy_case(case);
+    let solver = format!("{case} {edits:?}");
+    for (k, v) in edits {
+        set_entry(&dir.join("system/sphDict"), k, v);
+    }
     let case = Case::open(&dir).expect("case");
     let setup = case.solver_setup();
     let (particles, _) = case.try_initial_particles(&setup).expect("seeding");
@@ -61,6 +84,7 @@ fn one_to_four_ranks(solver: &str, steps: u64) {
         "{solver} serial: {} particles, {steps} steps to t = {t:.4} s",
         expected.len()
     );
+    let mut rebalanced = 0;
     for size in 1..=4usize {
         let results: Vec<_> = std::thread::scope(|s| {
             let handles: Vec<_> = thread_comm::ranks(size)
@@ -139,7 +163,9 @@ fn one_to_four_ranks(solver: &str, steps: u64) {
             // each rank holds the samples its window reaches, not all of them
             assert!(samples.iter().all(|&s| s < all_samples), "{samples:?}");
         }
+        rebalanced += usize::from(results[0].3 > 0);
     }
+    rebalanced
 }
 
 fn comm_rank(c: &thread_comm::ThreadComm) -> usize {

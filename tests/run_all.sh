@@ -13,21 +13,26 @@ if cargo fmt --version >/dev/null 2>&1 && cargo clippy --version >/dev/null 2>&1
 else
     echo "warning: rustfmt or clippy missing from this toolchain (rustup component add rustfmt clippy); skipped" >&2
 fi
-echo "== cargo build --release"
-cargo build --release --locked --bins --examples
-echo "== cargo test --release"
-cargo test --release --locked
-echo "== MPI: the decomposed step on 1-4 Open MPI ranks (cargo feature mpi)"
+echo "== Open MPI for the decomposed step (cargo feature mpi)"
 if ! command -v mpirun >/dev/null || ! command -v mpicc >/dev/null || ! ldconfig -p 2>/dev/null | grep -q 'libclang'; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
         apt-get update -qq && apt-get install -y -qq libopenmpi-dev openmpi-bin libclang-dev >/dev/null
     fi
 fi
+# one build for everything: the feature only adds the MPI transport and its check
+features=()
 if command -v mpirun >/dev/null && command -v mpicc >/dev/null; then
-    cargo build --release --locked --features mpi --example mpi_step_check
-    bash tests/mpi/run_checks.sh
+    features=(--features mpi)
 else
     echo "warning: Open MPI missing (apt-get install libopenmpi-dev openmpi-bin libclang-dev); the MPI checks are skipped" >&2
+fi
+echo "== cargo build --release"
+cargo build --release --locked "${features[@]}" --bins --examples
+echo "== cargo test --release"
+cargo test --release --locked "${features[@]}"
+if [ ${#features[@]} -gt 0 ]; then
+    echo "== MPI: the decomposed step on 1-4 Open MPI ranks"
+    bash tests/mpi/run_checks.sh
 fi
 echo "== python venv (.venv: sphpost[test], postprocessing/constraints.txt)"
 # off-screen rendering needs Mesa's EGL/GL libraries (present on the standard image)

@@ -26,6 +26,23 @@ pub enum DecomposeError {
     /// The step became unstable.
     #[error(transparent)]
     Solver(#[from] SolverError),
+    /// Another rank failed (it reports why); every rank stops at the same point.
+    #[error("another rank stopped the run")]
+    OtherRank,
+}
+
+/// Every rank's outcome of a collective stage: an error on any rank is an error on all, so no
+/// rank waits in the next exchange for one that has stopped.
+fn agree<T, E: Into<DecomposeError>>(
+    comm: &dyn Comm,
+    local: Result<T, E>,
+) -> Result<T, DecomposeError> {
+    let failed = comm.max_f64(if local.is_err() { 1.0 } else { 0.0 }) > 0.0;
+    match local {
+        Err(e) => Err(e.into()),
+        Ok(_) if failed => Err(DecomposeError::OtherRank),
+        Ok(v) => Ok(v),
+    }
 }
 
 /// One rank's part of a decomposed system.
@@ -82,20 +99,32 @@ impl<'c> Decomposed<'c> {
         };
         let implicit = setup.pressure_solver.implicit();
         let mut particles = particles;
-        if implicit && particles.kappa.len() != particles.len() {
-            // a fresh start's warm start, as the serial stepper makes it: κ = p/ρ, κ^v = 0
+        let n = particles.len();
+        if !implicit {
+            particles.kappa.clear();
+            particles.kappa_v.clear();
+        }
+        if implicit && particles.kappa.len() != n {
+            // a fresh start's warm start, as the serial stepper makes it: κ = p/ρ
             let (rho, p) = (&particles.rho, &particles.p);
-            particles.kappa = (0..rho.len())
+            particles.kappa = (0..n)
                 .map(|i| if rho[i] > 0.0 { p[i] / rho[i] } else { 0.0 })
                 .collect();
-            particles.kappa_v = vec![0.0; rho.len()];
+        }
+        if implicit && particles.kappa_v.len() != n {
+            particles.kappa_v = vec![0.0; n];
         }
         let cells: Vec<[usize; 3]> = particles.x.iter().map(|x| lattice.coords(x)).collect();
         let boxes = rcb::bisect(comm, full, &cells);
         let (window, _) = exchange(comm, &lattice, &boxes, &particles, None, implicit);
-        let mut stepper = try_new_stepper(setup, window)?;
         let reach = boundary_reach(&lattice, &boxes[comm.rank()]);
-        stepper.restrict_boundary(reach.0, reach.1)?;
+        let mut stepper = agree(
+            comm,
+            try_new_stepper(setup, window).and_then(|mut s| {
+                s.restrict_boundary(reach.0, reach.1)?;
+                Ok(s)
+            }),
+        )?;
         stepper.compute();
         let mut d = Self {
             comm,
@@ -177,7 +206,7 @@ impl<'c> Decomposed<'c> {
             owned: &self.owned,
             lists: &self.lists,
         };
-        self.stepper.advance_with(dt, step, time, &halo)?;
+        agree(self.comm, self.stepper.advance_with(dt, step, time, &halo))?;
         let ps = self.stepper.particles();
         let mine = select(ps, &self.owned, self.implicit);
         let cells: Vec<[usize; 3]> = mine.x.iter().map(|x| self.lattice.coords(x)).collect();
@@ -187,7 +216,7 @@ impl<'c> Decomposed<'c> {
             self.rebalances += 1;
             self.balanced = self.imbalance(&cells);
             let reach = boundary_reach(&self.lattice, &self.boxes[self.comm.rank()]);
-            self.stepper.restrict_boundary(reach.0, reach.1)?;
+            agree(self.comm, self.stepper.restrict_boundary(reach.0, reach.1))?;
         }
         let (window, sent) = exchange(
             self.comm,
@@ -250,7 +279,8 @@ impl<'c> Decomposed<'c> {
         self.rebalances
     }
 
-    /// The stepper over the window.
+    /// The stepper over the window. Its particles include the halo; its loads, crossing counts
+    /// and solver statistics are this rank's window's, not reduced over the ranks.
     pub fn stepper(&self) -> &dyn Stepper {
         self.stepper.as_ref()
     }
@@ -316,7 +346,7 @@ fn exchange(
         .collect();
     for (i, c) in cells.iter().enumerate() {
         for &r in near.iter().filter(|&&r| windows[r].contains(*c)) {
-            pack(mine, i, &mut out[r]);
+            pack(mine, i, implicit, &mut out[r]);
         }
     }
     let me = comm.rank();
@@ -357,7 +387,17 @@ impl Halo for WindowHalo<'_> {
         }
         v[4] = count;
         self.comm.sum_u64(&mut v);
-        let total = (0..4).fold(0u128, |t, k| t + ((v[k] as u128) << (32 * k)));
+        // each limb back at its place, saturating: a sum that saturated on one rank
+        // ([`crate::solver::fixed_point`]) stays saturated
+        let total = (0..4).fold(0u128, |t, k| {
+            // only the top limb can overflow: its bits above 32 lie past bit 127
+            let limb = if k == 3 && v[3] >> 32 != 0 {
+                u128::MAX
+            } else {
+                (v[k] as u128) << (32 * k)
+            };
+            t.saturating_add(limb)
+        });
         (total, self.comm.max_f64(worst), v[4])
     }
 
@@ -378,7 +418,7 @@ impl Halo for WindowHalo<'_> {
             .collect();
         let got = self.comm.exchange(out);
         for (idx, b) in self.lists.recv.iter().zip(&got) {
-            debug_assert_eq!(b.len(), 12 * idx.len());
+            assert_eq!(b.len(), 12 * idx.len(), "halo lists out of step");
             for (&i, c) in idx.iter().zip(b.chunks_exact(12)) {
                 let f = |k: usize| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap());
                 v[i as usize] = Vec3::new(f(0), f(1), f(2));

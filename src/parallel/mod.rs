@@ -22,12 +22,14 @@
 //! for bit; the maxima are exact in any order. The test `tests/parallel_decomposition.rs` steps
 //! the serial and the decomposed systems side by side and compares every owned particle.
 //!
-//! **What is done and what is not (stage 1).** The decomposition, the exchange, the migration
-//! and the bit-identical WCSPH step over a [`Comm`], with in-process ranks for the tests
-//! ([`thread_comm`]) and Open MPI under the cargo feature `mpi` ([`mpi_comm`]). The halo is
-//! recomputed, not exchanged pass by pass, which costs redundant work on the halo (docs/parallel.md);
-//! `sph-solve -parallel`, the collective output, DFSPH's per-iteration exchange of κ, moving
-//! and floating solids and the function objects come next.
+//! **What is done and what is not (stage 1).** The decomposition, the exchange, the migration,
+//! the rebalancing and the bit-identical step of both solvers over a [`Comm`] (DFSPH's solves
+//! exchange the halo's velocities after every sweep through [`crate::solver::Halo`]), with
+//! in-process ranks for the tests ([`thread_comm`]) and Open MPI under the cargo feature `mpi`
+//! ([`mpi_comm`]). The halo is recomputed, not exchanged pass by pass, which costs redundant
+//! work on the halo (docs/parallel.md). `sph-solve -parallel`, the collective output, restarts,
+//! moving and floating solids and the function objects come next; the window's own loads,
+//! crossing counts and solver percentiles are per rank and not reduced.
 
 pub mod distributed;
 #[cfg(feature = "mpi")]
@@ -38,11 +40,12 @@ pub mod thread_comm;
 use crate::math::{Real, Vec3};
 use crate::particles::ParticleSet;
 
-/// Depth of the halo in support-wide cells: the chain of neighbour passes of a WCSPH step. The
-/// force on a particle reads its neighbours' pressures (one level), which read their
-/// neighbours' positions and velocities (two); the wall pressures of the samples it touches
-/// read the fluid around them (two); particle shifting reads the neighbours' concentration or
-/// normals, one level more (three).
+/// Depth of the halo in support-wide cells: the chain of neighbour passes of a step. The force
+/// on a particle reads its neighbours' pressures (one level), which read their neighbours'
+/// positions and velocities (two); the wall pressures of the samples it touches read the fluid
+/// around them (two); particle shifting reads the neighbours' concentration or normals, one
+/// level more (three). DFSPH's densities and factors are one level deep and its solves get the
+/// halo's velocities after every sweep, so the same depth covers it.
 pub const HALO_LEVELS: usize = 3;
 
 /// What the decomposition needs from a transport: point-to-point exchange between all ranks
@@ -111,21 +114,22 @@ impl CellBox {
     }
 }
 
-/// Bytes of one packed particle: x, v (3 × f32 each), ρ, p, id, and κ, κ^v when present.
+/// Bytes of one packed particle: x, v (3 × f32 each), ρ, p, id, and for an implicit solver κ,
+/// κ^v.
 fn packed_len(implicit: bool) -> usize {
-    40 + if implicit { 8 } else { 0 }
+    36 + if implicit { 8 } else { 0 }
 }
 
-/// Appends particle `i` of `ps` to `buf` (little-endian, the fields of [`packed_len`]).
-fn pack(ps: &ParticleSet, i: usize, buf: &mut Vec<u8>) {
+/// Appends particle `i` of `ps` to `buf` (little-endian, the fields of [`packed_len`]; κ and
+/// κ^v when `implicit`, and `ps` then has them).
+fn pack(ps: &ParticleSet, i: usize, implicit: bool, buf: &mut Vec<u8>) {
     for c in ps.x[i].iter().chain(ps.v[i].iter()) {
         buf.extend_from_slice(&c.to_le_bytes());
     }
     buf.extend_from_slice(&ps.rho[i].to_le_bytes());
     buf.extend_from_slice(&ps.p[i].to_le_bytes());
     buf.extend_from_slice(&ps.id[i].to_le_bytes());
-    buf.extend_from_slice(&[0; 4]);
-    if !ps.kappa.is_empty() {
+    if implicit {
         buf.extend_from_slice(&ps.kappa[i].to_le_bytes());
         buf.extend_from_slice(&ps.kappa_v[i].to_le_bytes());
     }
@@ -142,8 +146,8 @@ fn unpack(buf: &[u8], implicit: bool, ps: &mut ParticleSet) {
         ps.id
             .push(u32::from_le_bytes(b[32..36].try_into().unwrap()));
         if implicit {
-            ps.kappa.push(real(b, 10));
-            ps.kappa_v.push(real(b, 11));
+            ps.kappa.push(real(b, 9));
+            ps.kappa_v.push(real(b, 10));
         }
     }
 }

@@ -184,7 +184,8 @@ impl<K: KernelSet> Stepper for Dfsph<K> {
         // the walls at the new time, then the particles (their backstop against them)
         self.sys.place_solids(time);
         // the solver has set v^{n+1}; symplectic Euler
-        self.sys.move_particles(dt, true, step, time)
+        self.sys
+            .move_particles(dt, true, (step, time), halo.owned())
     }
 
     fn memory_bytes(&self) -> usize {

@@ -240,14 +240,15 @@ impl<K: KernelSet> FluidSystem<K> {
 
     /// Samples the solids at rest again and keeps the samples inside `lo`–`hi`: a subdomain's
     /// share ([`crate::parallel`]), on the lattice and in the order of the whole set. Nothing
-    /// without boundary particles; refused with moving solids (the decomposition refuses them).
+    /// without boundary particles or with moving solids.
     pub(super) fn restrict_boundary(&mut self, lo: Vec3, hi: Vec3) -> Result<(), AllocError> {
         let st = &self.setup;
         let Boundary::Particles { layers } = st.boundary else {
             return Ok(());
         };
-        assert!(self.moving.is_none(), "moving solids are not decomposed");
-        let Some(old) = self.bnd.as_ref() else {
+        // moving samples are placed every step from the whole set: left as they are (the
+        // decomposition refuses moving solids)
+        let (None, Some(old)) = (self.moving.as_ref(), self.bnd.as_ref()) else {
             return Ok(());
         };
         let gather = old.gathers();
@@ -358,13 +359,15 @@ impl<K: KernelSet> FluidSystem<K> {
     /// Moves the particles by `dt`: the particle shifts, then the position update (the
     /// integrator's, or `x += v Δt` when `velocities_set`: the solver has set v^{n+1},
     /// symplectic Euler), the shift, the reflection walls and the boundary-particle backstop;
-    /// then the stability check.
+    /// then the stability check. `owned` (a subdomain's window, [`super::Halo::owned`]) limits
+    /// the crossing counts and the check to the particles this rank owns: a halo particle's
+    /// state is dropped after the step.
     pub(super) fn move_particles(
         &mut self,
         dt: Real,
         velocities_set: bool,
-        step: u64,
-        time: f64,
+        (step, time): (u64, f64),
+        owned: Option<&[bool]>,
     ) -> Result<(), SolverError> {
         let st = &self.setup;
         let restitution = match st.boundary {
@@ -415,11 +418,12 @@ impl<K: KernelSet> FluidSystem<K> {
                 if let Some(e) = restitution {
                     boundary::reflection::reflect(walls, e, x, v);
                 }
-                if backstop {
+                let caught = if backstop {
                     boundary::particles_akinci2012::backstop(walls, x, v)
                 } else {
                     None
-                }
+                };
+                caught.filter(|_| owned.is_none_or(|o| o[i]))
             })
             .fold(
                 || vec![0u64; n_solids],
@@ -442,17 +446,18 @@ impl<K: KernelSet> FluidSystem<K> {
         }
         let caught: u64 = caught.iter().sum();
         self.wall_crossings += caught;
-        self.check(step, time)
+        self.check(step, time, owned)
     }
 
     /// Stability: the offending particle with the smallest id, so the message is reproducible.
-    fn check(&self, step: u64, time: f64) -> Result<(), SolverError> {
+    fn check(&self, step: u64, time: f64, owned: Option<&[bool]>) -> Result<(), SolverError> {
         let (st, walls) = (&self.setup, &self.setup.walls);
         let lo = walls.domain.min - Vec3::repeat(st.h);
         let hi = walls.domain.max + Vec3::repeat(st.h);
         let (xs, vs, ids) = (&self.ps.x, &self.ps.v, &self.ps.id);
         let bad = (0..xs.len())
             .into_par_iter()
+            .filter(|&i| owned.is_none_or(|o| o[i]))
             .filter_map(|i| {
                 let (x, v) = (xs[i], vs[i]);
                 let what = if !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()))

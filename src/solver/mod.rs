@@ -302,12 +302,23 @@ impl Halo for Whole {
 /// The scale of [`fixed_point`]: 2⁶⁴ units per unit.
 pub const FIXED_POINT_SCALE: f64 = 18_446_744_073_709_551_616.0;
 
-/// A non-negative error as an integer of 2⁻⁶⁴ units (what lies below is dropped; values above
-/// 2⁶³ saturate). Sums of these are exact, so they do not depend on the order of the terms: the
+/// A non-negative error as an integer of 2⁻⁶⁴ units (what lies below is dropped; from 2⁶⁴ on,
+/// and for a NaN, it is `u128::MAX`, so a sum holding one never looks converged). Sums of these,
+/// saturating ([`fixed_sum`]), are exact, so they do not depend on the order of the terms: the
 /// same on any number of threads or ranks.
 #[inline]
 pub fn fixed_point(e: Real) -> u128 {
-    (e.max(0.0) as f64 * FIXED_POINT_SCALE) as u128
+    if e.is_nan() {
+        u128::MAX
+    } else {
+        (e.max(0.0) as f64 * FIXED_POINT_SCALE) as u128
+    }
+}
+
+/// The sum of two [`fixed_point`] values, saturating at `u128::MAX`.
+#[inline]
+pub fn fixed_sum(a: u128, b: u128) -> u128 {
+    a.saturating_add(b)
 }
 
 /// One SPH system, stepped by the time loop. The kernel is a type parameter of the

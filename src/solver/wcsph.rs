@@ -272,20 +272,23 @@ impl<K: KernelSet> Stepper for Wcsph<K> {
         sys.reduce_loads();
     }
 
-    /// (WCSPH's step has no solve: a window's halo is deep enough for the whole step.)
+    /// (WCSPH's step has no solve: a window's halo is deep enough for the whole step; `halo`
+    /// only says which particles the crossing counts and the stability check cover.)
     fn advance_with(
         &mut self,
         dt: f64,
         step: u64,
         time: f64,
-        _: &dyn super::Halo,
+        halo: &dyn super::Halo,
     ) -> Result<(), SolverError> {
         let (dt64, dt) = (dt, dt as Real);
         // the floating bodies by this step's loads, the walls at the new time, then the
         // particles (their backstop against them)
         self.sys.advance_bodies(dt64, false);
         self.sys.place_solids(time);
-        let moved = self.sys.move_particles(dt, false, step, time);
+        let moved = self
+            .sys
+            .move_particles(dt, false, (step, time), halo.owned());
         if self.sys.setup.density.continuity() {
             // the density follows at the next `compute`, from the new velocities
             self.pending_dt = dt;

@@ -91,7 +91,7 @@ use crate::math::{Real, Vec3};
 use crate::neighbors::{CellGrid, NeighborLists};
 use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
 use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
-use crate::solver::{fixed_point, Halo, MethodContext, CHUNK, FIXED_POINT_SCALE};
+use crate::solver::{fixed_point, fixed_sum, Halo, MethodContext, CHUNK, FIXED_POINT_SCALE};
 use rayon::prelude::*;
 
 /// Registry entry `dfsph`.
@@ -390,7 +390,7 @@ fn sweep_stiffness(
                 *ql = qi;
                 errs[l] = e;
                 if owned.is_none_or(|o| o[i]) {
-                    sum += fixed_point(e);
+                    sum = fixed_sum(sum, fixed_point(e));
                     worst = worst.max(e);
                 }
             }
@@ -398,7 +398,7 @@ fn sweep_stiffness(
         });
     parts
         .iter()
-        .fold((0, 0.0), |(s, w), p| (s + p.0, w.max(p.1)))
+        .fold((0, 0.0), |(s, w), p| (fixed_sum(s, p.0), w.max(p.1)))
 }
 
 /// The boundary samples a Jacobi sweep reads: the lists, their cached factors `ψ_b
@@ -612,15 +612,15 @@ impl System<'_> {
             ..
         } = work;
         let lists = (self.nl, pair_gs.as_slice(), *codec);
+        let owned = self.halo.owned();
+        let count = owned.map_or(v.len(), |o| o.iter().filter(|&&o| o).count());
         let mut it = 0;
         loop {
             let g = (gsum.as_slice(), self.vb_div);
-            let owned = self.halo.owned();
             let e = (&mut err[..], owned);
             let (sum, worst) = sweep_stiffness(lists, self.x, v, g, q, e, parts, |i, d| {
                 stiffness(i, d, alpha[i])
             });
-            let count = owned.map_or(v.len(), |o| o.iter().filter(|&&o| o).count());
             let (sum, worst, count) = self.halo.reduce(sum, worst, count as u64);
             let mean = sum as f64 / FIXED_POINT_SCALE / count.max(1) as f64;
             let (mean, worst) = (norm * mean, norm_worst * worst);
