@@ -16,15 +16,16 @@ fi
 echo "== Open MPI for the decomposed step (cargo feature mpi)"
 if ! command -v mpirun >/dev/null || ! command -v mpicc >/dev/null || ! ldconfig -p 2>/dev/null | grep -q 'libclang'; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        apt-get update -qq && apt-get install -y -qq libopenmpi-dev openmpi-bin libclang-dev >/dev/null
+        apt-get update -qq && apt-get install -y -qq libopenmpi-dev openmpi-bin libclang-dev >/dev/null \
+            || echo "warning: apt-get could not install Open MPI" >&2
     fi
 fi
 # one build for everything: the feature only adds the MPI transport and its check
 features=()
-if command -v mpirun >/dev/null && command -v mpicc >/dev/null; then
+if command -v mpirun >/dev/null && command -v mpicc >/dev/null && ldconfig -p 2>/dev/null | grep -q 'libclang'; then
     features=(--features mpi)
 else
-    echo "warning: Open MPI missing (apt-get install libopenmpi-dev openmpi-bin libclang-dev); the MPI checks are skipped" >&2
+    echo "warning: Open MPI or libclang missing (apt-get install libopenmpi-dev openmpi-bin libclang-dev); the MPI checks are skipped" >&2
 fi
 echo "== cargo build --release"
 cargo build --release --locked "${features[@]}" --bins --examples
