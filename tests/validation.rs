@@ -79,6 +79,25 @@ fn window_stats(rows: &[Vec<f64>], k: usize, t0: f64, t1: f64) -> (f64, f64) {
     (m, sd)
 }
 
+/// The standard error of the window mean of column `k` from ten consecutive block means (the
+/// blocks absorb the samples' correlation in time).
+fn block_standard_error(rows: &[Vec<f64>], k: usize, t0: f64, t1: f64) -> f64 {
+    let v: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[0] >= t0 && r[0] <= t1)
+        .map(|r| r[k + 1])
+        .collect();
+    let b = v.len() / 10;
+    let means: Vec<f64> = v
+        .chunks_exact(b.max(1))
+        .take(10)
+        .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+        .collect();
+    let n = means.len() as f64;
+    let m = means.iter().sum::<f64>() / n;
+    (means.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0) / n).sqrt()
+}
+
 /// Time mean of F_y of the `forces` function object `name`.
 fn mean_fy(dir: &Path, name: &str) -> f64 {
     let text =
@@ -225,21 +244,26 @@ fn hydrostatic_column_dfsph() {
     assert!(st.density_error <= 5e-4);
     let (probes, rows) = probe_table(&dir);
     assert!(rows.len() > 500, "probe rows: {}", rows.len());
+    // DFSPH's probe pressure scatters by about ρgd from step to step, so a 1 s mean resolves
+    // about 1 % (its standard error, from block means): the mean must be within 2 % of ρgd
+    // plus three standard errors
     println!(
-        "{:>22} {:>8} {:>10} {:>10} {:>9} {:>9}",
-        "probe (m)", "d [m]", "mean [Pa]", "ρgd [Pa]", "err/ρgd", "sd/ρgd"
+        "{:>22} {:>8} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "probe (m)", "d [m]", "mean [Pa]", "ρgd [Pa]", "err/ρgd", "sd/ρgd", "se/ρgd"
     );
     for (k, xp) in probes.iter().enumerate() {
         let want = rho0 * g * (surface - xp[1]);
         let (mean, sd) = window_stats(&rows, k, 0.0, 1.0);
+        let se = block_standard_error(&rows, k, 0.0, 1.0) / want;
         let err = mean / want - 1.0;
+        let tol = 0.02 + 3.0 * se;
         println!(
-            "({:.3} {:.3} {:.3}) {:>8.3} {mean:>10.1} {want:>10.1} {err:>+9.4} {:>9.3}   (tolerance 0.02)",
+            "({:.3} {:.3} {:.3}) {:>8.3} {mean:>10.1} {want:>10.1} {err:>+9.4} {:>9.3} {se:>9.4}   (tolerance 0.02 + 3 se = {tol:.4})",
             xp[0], xp[1], xp[2], surface - xp[1], sd / want
         );
         assert!(
-            err.abs() < 0.02,
-            "probe {k} at {xp:?}: mean off by {err:+.4} of ρgd"
+            err.abs() < tol,
+            "probe {k} at {xp:?}: mean off by {err:+.4} of ρgd (tolerance {tol:.4})"
         );
     }
     let (_, x) = latest_positions(&dir);

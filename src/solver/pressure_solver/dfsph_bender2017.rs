@@ -81,7 +81,7 @@
 //! In the resting column the particles keep moving at |v|rms ≈ 0.05–0.15 m/s after 0.1 s
 //! (WCSPH: 0.026 m/s at 0.3 s; SPlisHSPlasH 2.19 DFSPH with volume maps in the same column:
 //! 0.1 m/s), and a probe's pressure from one step to the next scatters by about its mean; the
-//! time means are within 2 % of ρgd (`tests/validation.rs`).
+//! time means are within 2 % of ρgd plus three standard errors (`tests/validation.rs`).
 
 pub use super::pair_codec::PairCodec;
 use super::wall_pressure_band2018::WallPressure;
