@@ -272,8 +272,10 @@ fn stop_at_controls_where_the_run_ends() {
     }
 }
 
-#[test]
-fn a_changed_end_time_applies_to_the_running_case() {
+/// Runs the tiny case towards endTime 100 (a folder every 0.01 s), calls `edit` on its
+/// controlDict once the run has started, and returns the run's log, its folder count and its
+/// last folder's name.
+fn edit_the_running_case(edit: impl FnOnce(&Path)) -> (String, usize, String) {
     let (_tmp, dir) = tiny_case();
     let cd = dir.join("system/controlDict");
     set_entry(&cd, "endTime", "100");
@@ -281,19 +283,21 @@ fn a_changed_end_time_applies_to_the_running_case() {
     let child = spawn_until(&dir, "0.02");
     // a new modification time even on coarse-grained file systems
     std::thread::sleep(std::time::Duration::from_millis(20));
-    set_entry(&cd, "endTime", "0.1");
+    edit(&cd);
     let out = child.wait_with_output().unwrap();
-    let log = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
     let folders = sphwater::io::time_folder::time_folders(&dir, "water").unwrap();
-    let last = folders.last().unwrap();
-    println!(
-        "endTime 100 changed to 0.1 while running: last folder {} ({} folders)",
-        last.1,
-        folders.len()
-    );
+    let last = folders.last().unwrap().1.clone();
+    let log = String::from_utf8_lossy(&out.stdout).into_owned();
+    (log, folders.len(), last)
+}
+
+#[test]
+fn a_changed_end_time_applies_to_the_running_case() {
+    let (log, n, last) = edit_the_running_case(|cd| set_entry(cd, "endTime", "0.1"));
+    println!("endTime 100 changed to 0.1 while running: last folder {last} ({n} folders)");
     assert!(log.contains("Re-read system/controlDict"), "{log}");
-    assert_eq!(last.1, "0.1");
+    assert_eq!(last, "0.1");
 }
 
 /// A save that truncates controlDict and writes it a moment later (an editor writing in place,
@@ -301,34 +305,24 @@ fn a_changed_end_time_applies_to_the_running_case() {
 /// new endTime applies.
 #[test]
 fn a_controldict_saved_in_two_writes_is_read_whole() {
-    let (_tmp, dir) = tiny_case();
-    let cd = dir.join("system/controlDict");
-    set_entry(&cd, "endTime", "100");
-    set_entry(&cd, "writeInterval", "0.01");
-    let child = spawn_until(&dir, "0.02");
-    std::thread::sleep(std::time::Duration::from_millis(20));
-    let whole = fs::read_to_string(&cd)
-        .unwrap()
-        .replace("endTime 100;", "endTime 0.1;");
-    assert!(whole.contains("endTime 0.1;"));
-    fs::write(&cd, "").unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(30));
-    fs::write(&cd, &whole).unwrap();
-    let out = child.wait_with_output().unwrap();
-    let log = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success());
+    let (log, _, last) = edit_the_running_case(|cd| {
+        let whole = fs::read_to_string(cd)
+            .unwrap()
+            .replace("endTime 100;", "endTime 0.1;");
+        assert!(whole.contains("endTime 0.1;"));
+        fs::write(cd, "").unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        fs::write(cd, &whole).unwrap();
+    });
     let warned: Vec<&str> = log
         .lines()
         .filter(|l| l.contains("cannot be used"))
         .collect();
-    let folders = sphwater::io::time_folder::time_folders(&dir, "water").unwrap();
-    let last = folders.last().unwrap();
     println!(
-        "controlDict emptied, then written 30 ms later: warnings {warned:?}; last folder {}",
-        last.1
+        "controlDict emptied, then written 30 ms later: warnings {warned:?}; last folder {last}"
     );
     assert!(warned.is_empty(), "{log}");
-    assert_eq!(last.1, "0.1");
+    assert_eq!(last, "0.1");
 }
 
 #[test]
