@@ -168,7 +168,8 @@ fn a_box_wall_off_the_lattice_acts_where_geometry_dict_puts_it() {
     // the same water against a wall on a lattice plane and against one `frac` of a spacing
     // beyond it: the resting water moves with the wall, by `frac` Δx (a wall snapped to the
     // lattice would not move it at all)
-    for (dx, cells, frac) in [(0.01, 10.0, 0.37), (0.0085, 10.0, 0.2)] {
+    // (0.8: the cut cells hold 0.2 of a cell of wall, merged with the cells behind them)
+    for (dx, cells, frac) in [(0.01, 10.0, 0.37), (0.0085, 10.0, 0.2), (0.01, 10.0, 0.8)] {
         let aligned = centre_against_far_wall(dx, cells);
         let moved = centre_against_far_wall(dx, cells + frac);
         let shift = moved - aligned;

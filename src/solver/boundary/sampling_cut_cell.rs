@@ -14,6 +14,12 @@
 //! lattice. The fluid is seeded in the open cells only, so a cut cell holds its solid part and
 //! no fluid particle: seeding and sampling partition the lattice's cells.
 //!
+//! A box's part of a cut cell lighter than half a cell is merged with the same box's solid in
+//! the cell behind it ([`MERGE_BELOW`]): the merged sample keeps both parts' volume and first
+//! moment, and no sample sits within a quarter spacing of a box face, where a fluid particle
+//! reaching the face would meet a light sample almost on top of it (docs/methods.md, the
+//! backstop's catches at such a face). A mesh's parts are kept as they are.
+//!
 //! Faces on lattice planes give every cell the fraction 0 or 1 exactly, so such cases keep the
 //! samples of the lattice sampling this replaced.
 
@@ -122,6 +128,17 @@ pub fn sample(
     let at = |c: [i64; 3]| {
         domain.min + Vec3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5) * dx
     };
+    // light parts of boxes merged with the solid behind them (the module notes)
+    let in_grid = |c: [i64; 3]| (0..3).all(|q| c[q] >= -l && c[q] < n[q] + l);
+    let cells_of = (
+        &class[..],
+        &idx as &dyn Fn([i64; 3]) -> usize,
+        &cell_of as &dyn Fn(usize) -> [i64; 3],
+    );
+    // boxes only (owner 0 the domain's exterior): a mesh's part is cut obliquely, and
+    // merged along an axis its sample would leave the normal
+    let is_box = |owner: u16| owner == 0 || matches!(obstacles[owner as usize - 1], Solid::Box(_));
+    let merged = merge_light_parts(&mixed, &parts, cells_of, &in_grid, &near_open, &is_box);
     let mut out = Samples::default();
     let what = "the boundary samples";
     let mut add = |x: Vec3, p: Real, owner: u16| -> Result<(), AllocError> {
@@ -129,33 +146,125 @@ pub fn sample(
         push(&mut out.psi, p, what, 0)?;
         push(&mut out.owner, owner, what, 0)
     };
+    // a part's sample from its volume and first moment (lattice units)
+    let sample_at = |vol: f64, m: [f64; 3]| -> Vec3 {
+        let x: [f64; 3] = std::array::from_fn(|q| o[q] + m[q] / vol * h);
+        Vec3::new(x[0] as Real, x[1] as Real, x[2] as Real)
+    };
     for k in -l..n[2] + l {
         for j in -l..n[1] + l {
             for i in -l..n[0] + l {
                 let c = [i, j, k];
-                let cl = class[idx(c)];
+                let f = idx(c);
+                let cl = class[f];
                 if cl == OPEN {
                     continue;
                 }
                 if cl != MIXED {
-                    if near_open(c, &Cube::cell(c).centre()) {
-                        add(at(c), psi, cl - 1)?;
+                    let extra = merged.into.get(&(f, cl - 1));
+                    if near_open(c, &Cube::cell(c).centre()) || extra.is_some() {
+                        match extra {
+                            None => add(at(c), psi, cl - 1)?,
+                            Some(&(v, m)) => {
+                                let centre = Cube::cell(c).centre();
+                                let (v, m) = (1.0 + v, std::array::from_fn(|q| centre[q] + m[q]));
+                                add(sample_at(v, m), psi * v as Real, cl - 1)?;
+                            }
+                        }
                     }
                     continue;
                 }
-                for p in &parts[part_of[&idx(c)]] {
-                    let u = p.m.map(|m| m / p.vol);
-                    if p.vol < 1e-6 || !near_open(c, &u) {
+                for (q, p) in parts[part_of[&f]].iter().enumerate() {
+                    if merged.from.contains(&(f, q)) {
                         continue;
                     }
-                    let x: [f64; 3] = std::array::from_fn(|q| o[q] + u[q] * h);
-                    let x = Vec3::new(x[0] as Real, x[1] as Real, x[2] as Real);
-                    add(x, psi * p.vol as Real, p.owner)?;
+                    let extra = merged.into.get(&(f, p.owner));
+                    let u = p.m.map(|m| m / p.vol);
+                    if p.vol < 1e-6 || !(near_open(c, &u) || extra.is_some()) {
+                        continue;
+                    }
+                    let (v, m) = match extra {
+                        None => (p.vol, p.m),
+                        Some(&(v, m)) => (p.vol + v, std::array::from_fn(|a| p.m[a] + m[a])),
+                    };
+                    add(sample_at(v, m), psi * v as Real, p.owner)?;
                 }
             }
         }
     }
     Ok(out)
+}
+
+/// The cells' classes, a cell's index and the cell of an index.
+type CellMaps<'a> = (
+    &'a [u16],
+    &'a dyn Fn([i64; 3]) -> usize,
+    &'a dyn Fn(usize) -> [i64; 3],
+);
+
+/// Parts below [`MERGE_BELOW`] of a cell and where they go: `from` (cell, part index) are
+/// merged into `into` (cell, owner) → (volume, first moment) added to that cell's part.
+#[derive(Debug, Default)]
+struct Merged {
+    from: std::collections::HashSet<(usize, usize)>,
+    into: HashMap<(usize, u16), (f64, [f64; 3])>,
+}
+
+/// A cut cell's solid part lighter than this (in cells) is merged into the solid behind it.
+pub const MERGE_BELOW: f64 = 0.5;
+
+/// The light parts of boxes in the `mixed` cells and the cells behind them: the neighbour across the
+/// cell face that the part's centroid is nearest to (the axis of its largest offset from the
+/// cell's centre), when that neighbour is wholly the same solid or holds a part of it of half
+/// a cell or more (so no part is merged twice).
+fn merge_light_parts(
+    mixed: &[usize],
+    parts: &[Vec<Part>],
+    (class, idx, cell_of): CellMaps,
+    in_grid: &dyn Fn([i64; 3]) -> bool,
+    kept: &dyn Fn([i64; 3], &[f64; 3]) -> bool,
+    is_box: &dyn Fn(u16) -> bool,
+) -> Merged {
+    let mut out = Merged::default();
+    let part_index: HashMap<usize, usize> =
+        mixed.iter().enumerate().map(|(i, &f)| (f, i)).collect();
+    for (pi, &f) in mixed.iter().enumerate() {
+        let c = cell_of(f);
+        let centre = Cube::cell(c).centre();
+        for (q, p) in parts[pi].iter().enumerate() {
+            let u = p.m.map(|m| m / p.vol);
+            if p.vol < 1e-6 || p.vol >= MERGE_BELOW || !is_box(p.owner) || !kept(c, &u) {
+                continue;
+            }
+            let off: [f64; 3] = std::array::from_fn(|a| u[a] - centre[a]);
+            let a = (0..3)
+                .max_by(|&x, &y| off[x].abs().total_cmp(&off[y].abs()))
+                .unwrap_or(0);
+            let mut t = c;
+            t[a] += if off[a] >= 0.0 { 1 } else { -1 };
+            if !in_grid(t) {
+                continue;
+            }
+            let ft = idx(t);
+            let target_ok = if class[ft] == 1 + p.owner {
+                true
+            } else if class[ft] == MIXED {
+                parts[part_index[&ft]]
+                    .iter()
+                    .any(|tp| tp.owner == p.owner && tp.vol >= MERGE_BELOW)
+            } else {
+                false
+            };
+            if !target_ok {
+                continue;
+            }
+            out.from.insert((f, q));
+            let e = out.into.entry((ft, p.owner)).or_insert((0.0, [0.0; 3]));
+            e.0 += p.vol;
+            (0..3).for_each(|k| e.1[k] += p.m[k]);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -182,6 +291,48 @@ mod tests {
             (0..3).for_each(|k| c[k] += w * s.x[i][k] as f64);
         }
         (v, c.map(|x| x / v))
+    }
+
+    #[test]
+    fn a_light_cut_part_is_merged_with_the_solid_behind_it() {
+        // a floor box whose upstream face lies 0.2 of a cell before a lattice plane (x = 3.8
+        // cells): the cut cells hold 0.2 of a cell of solid, whose sample alone would sit 0.1 Δx
+        // behind the face. Merged with the cells behind, the first samples sit (1 + 0.2)/2 =
+        // 0.6 Δx behind it with ψ/m = 1.2; the solid's volume is unchanged (2 layers deep: the
+        // box's samples are those of its 1.2 + 1 cells next to the face and its top and far
+        // faces).
+        let dx: Real = 0.01;
+        let domain = aabb([0.0; 3], [0.2, 0.2, 0.1]);
+        let bx = aabb([0.038, 0.0, 0.0], [0.08, 0.04, 0.1]);
+        let s = sample(&domain, &[Solid::Box(bx)], dx, 2, 1.0).unwrap();
+        let face: Vec<usize> = (0..s.x.len())
+            .filter(|&i| s.owner[i] == 1 && s.x[i].x < 0.05 && s.x[i].y < 0.03)
+            .collect();
+        let nearest = face
+            .iter()
+            .map(|&i| (s.x[i].x - 0.038) / dx)
+            .fold(Real::INFINITY, Real::min);
+        let first: Vec<usize> = face
+            .iter()
+            .copied()
+            .filter(|&i| ((s.x[i].x - 0.038) / dx - 0.6).abs() < 1e-3)
+            .collect();
+        let psi_ok = first.iter().all(|&i| (s.psi[i] - 1.2).abs() < 1e-4);
+        println!(
+            "upstream face 0.2 Δx before a lattice plane: nearest sample {nearest:.4} Δx behind \
+             it (expected 0.6), {} samples there with ψ/m = 1.2: {psi_ok}",
+            first.len()
+        );
+        assert!(
+            (nearest - 0.6).abs() < 1e-3,
+            "nearest sample {nearest} Δx behind the face"
+        );
+        assert!(!first.is_empty() && psi_ok);
+        // no sample of any solid within a quarter spacing of the face it lies behind
+        let light = (0..s.x.len())
+            .filter(|&i| s.owner[i] == 1 && s.x[i].x > 0.038 && s.x[i].x < 0.038 + 0.25 * dx)
+            .count();
+        assert_eq!(light, 0);
     }
 
     #[test]
