@@ -9,6 +9,8 @@
 //! - A sheet of water two particles thick thrown at a wall at 3 m/s is stopped by the boundary
 //!   particles under DFSPH: over the impact no particle crosses the wall (the backstop behind
 //!   it counts none).
+//!   Spread over the wall by 0.1 s, expanded, its particles still reach the tank's edges through
+//!   it, unless `holdOffWalls` has the divergence-free solver stop their approach: then none.
 //! - Lone droplets thrown obliquely at a wall under DFSPH, without gravity, never gain speed:
 //!   the boundary removes their normal velocity and adds none (a droplet whose first boundary
 //!   sample sat at the edge of its support once left with 17 m/s after a 1.9 m/s approach).
@@ -189,6 +191,39 @@ fn a_thin_sheet_thrown_at_a_wall_does_not_cross_it_dfsph() {
     assert!(sum.particles > 500);
     assert!(max_x > 0.27, "the sheet must have reached the wall");
     assert_eq!(sum.wall_crossings, 0);
+}
+
+#[test]
+fn an_expanded_sheet_spreading_over_a_wall_is_held_off_it_with_hold_off_walls_dfsph() {
+    // the sheet above to 0.1 s: spread over the wall, it is expanded (ρ < ρ0) and its fluid
+    // neighbourhood's expansion cancels its approach to the wall in Dρ/Dt, so particles reach
+    // the tank's edges through the wall and the backstop puts them back. With `holdOffWalls`
+    // the divergence-free solver also drives the wall part to zero: none crosses.
+    let run = |hold: bool| {
+        let (_tmp, dir) = dfsph_wall_case(
+            "sheet { type box; min (0.15 0.05 0.05); max (0.17 0.25 0.25); velocity (3 0 0); }",
+        );
+        if hold {
+            let sd = dir.join("system/sphDict");
+            set_entry(&sd, "pressureSolver", "{ type dfsph; holdOffWalls yes; }");
+        }
+        let cd = dir.join("system/controlDict");
+        set_entry(&cd, "endTime", "0.1");
+        set_entry(&cd, "writeInterval", "0.1");
+        set_entry(&cd, "functions", "{}");
+        solve(&dir)
+    };
+    let (off, on) = (run(false), run(true));
+    println!(
+        "to 0.1 s: wall crossings caught {} without holdOffWalls, {} with it (expected 0), \
+         {} and {} steps",
+        off.wall_crossings, on.wall_crossings, off.steps, on.steps
+    );
+    assert!(
+        off.wall_crossings > 0,
+        "the case must show the crossings the option removes"
+    );
+    assert_eq!(on.wall_crossings, 0);
 }
 
 #[test]

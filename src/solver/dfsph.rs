@@ -10,7 +10,7 @@
 //! ```
 
 use super::fluid_system::{delegate_to_system, FluidSystem};
-use super::pressure_solver::{dfsph_bender2017, PressureSolver, SolverStats};
+use super::pressure_solver::{dfsph_bender2017, hold_off_walls, PressureSolver, SolverStats};
 use super::{Halo, Setup, SolverError, Stepper, CELL_FRACTION, CHUNK};
 use crate::kernel::KernelSet;
 use crate::math::Real;
@@ -29,6 +29,8 @@ pub struct Dfsph<K: KernelSet> {
     stats: SolverStats,
     /// The moving walls' part of every particle's divergence (empty: walls at rest).
     vb_div: Vec<Real>,
+    /// [`hold_off_walls::threshold`] (0 without boundary particles).
+    rho_b_rest: Real,
 }
 
 impl<K: KernelSet> Dfsph<K> {
@@ -56,12 +58,19 @@ impl<K: KernelSet> Dfsph<K> {
         let sys = FluidSystem::new(setup, particles, CELL_FRACTION, false)?;
         let mut work = dfsph_bender2017::Work::default();
         work.try_reserve(n, CHUNK, sys.expected_neighbours())?;
+        let st = &sys.setup;
+        let rho_b_rest = if sys.bnd.is_some() {
+            hold_off_walls::threshold(&sys.k, st.mass, st.spacing)
+        } else {
+            0.0
+        };
         Ok(Self {
             sys,
             cfg,
             work,
             stats: SolverStats::default(),
             vb_div: Vec::new(),
+            rho_b_rest,
         })
     }
 
@@ -123,6 +132,7 @@ impl<K: KernelSet> Dfsph<K> {
             rho: &self.sys.ps.rho,
             rho0: self.sys.setup.rho0,
             vb_div: &self.vb_div,
+            rho_b_rest: self.rho_b_rest,
             halo,
         };
         let div = if cfg.divergence {

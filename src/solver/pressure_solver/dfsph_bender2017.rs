@@ -62,6 +62,9 @@
 //!   one step, the CFL step fell 4× and the constant-density solver's `κ ∝ 1/Δt²` put a spike
 //!   on every sensor (peaks 19.8, 15.3, 6.1, 5.6 ρgH; without the warm start 4.8, 4.1, 2.1,
 //!   0.59).
+//! * **Holding expanded particles off the walls** (`holdOffWalls`, off by default): the
+//!   divergence-free solver also drives the wall part of an expanded particle's `Dρ/Dt` to
+//!   zero near a wall ([`super::hold_off_walls`], where the rule and its measurements are).
 //! * **Cached pair factors.** The positions do not move during the solves, so the density pass
 //!   stores `m ∂W/∂r / r` beside each neighbour-list entry and every sweep reads it instead of a
 //!   square root and a kernel evaluation: measured on `cases/damBreak`, the sweeps 2.6× faster
@@ -109,6 +112,7 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
             param("maxIterationsV", "-", Value(100.0), Range::Count, "most iterations of the divergence-free solver"),
             param("divergenceSolver", "bool", Value(1.0), Range::Any, "run the divergence-free solver (yes/no)"),
             param("warmStart", "bool", Value(1.0), Range::Any, "start both solvers from the last step's stiffness (yes/no)"),
+            param("holdOffWalls", "bool", Value(0.0), Range::Any, "an expanded particle (ρ < ρ0) nearer a wall than half a spacing does not approach it further: the divergence-free solver also drives the wall part of its Dρ/Dt to zero (yes/no)"),
         ],
     },
     build: |p, _| {
@@ -129,6 +133,7 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
             max_iterations_v: p.get_or("maxIterationsV", 100.0) as u32,
             divergence: p.flag("divergenceSolver"),
             warm_start: p.flag("warmStart"),
+            hold_off_walls: p.flag("holdOffWalls"),
         }))
     },
 };
@@ -152,6 +157,8 @@ pub struct Dfsph {
     pub divergence: bool,
     /// Warm start from the last step's stiffness.
     pub warm_start: bool,
+    /// Expanded particles within half a spacing of a wall do not approach it further.
+    pub hold_off_walls: bool,
 }
 
 /// Neighbours below which the divergence-free solver leaves a particle with no boundary
@@ -167,6 +174,8 @@ pub struct Work {
     pub gsum: Vec<Vec3>,
     /// The boundary part `Σ_b ψ_b ∇W_ib` [kg/m⁴].
     pub gb: Vec<Vec3>,
+    /// The boundary part of the density, `Σ_b ψ_b W_ib` [kg/m³].
+    pub rho_b: Vec<Real>,
     /// Per chunk, beside each fluid neighbour of the lists, `m · grad_scale(r_ij)` [kg/m⁵]
     /// (`m ∇W_ij = x_ij` times it), coded by `codec`: the positions do not move during the
     /// solves, so every sweep reads it instead of a square root and a kernel evaluation per
@@ -201,6 +210,7 @@ impl Work {
     pub fn memory_bytes(&self) -> usize {
         (self.alpha.capacity() + self.q.capacity() + self.err.capacity()) * 4
             + (self.gsum.capacity() + self.gb.capacity()) * 12
+            + self.rho_b.capacity() * 4
             + self.pair_gs.iter().map(|g| g.capacity() * 2).sum::<usize>()
             + self.pair_b.iter().map(|g| g.capacity() * 4).sum::<usize>()
             + self.wall.memory_bytes()
@@ -222,6 +232,7 @@ impl Work {
         reserve(&mut self.alpha, n, w, n)?;
         reserve(&mut self.gsum, n, w, n)?;
         reserve(&mut self.gb, n, w, n)?;
+        reserve(&mut self.rho_b, n, w, n)?;
         reserve(&mut self.q, n, w, n)?;
         reserve(&mut self.err, n, w, n)?;
         let chunks = n.div_ceil(chunk);
@@ -263,6 +274,7 @@ pub fn density_and_factors<K: KernelSet>(
     work.alpha.resize(n, 0.0);
     work.gsum.resize(n, Vec3::zeros());
     work.gb.resize(n, Vec3::zeros());
+    work.rho_b.resize(n, 0.0);
     nl.prepare(n, CHUNK);
     bl.prepare(n, CHUNK);
     work.pair_gs.resize_with(nl.chunks.len(), Vec::new);
@@ -274,9 +286,11 @@ pub fn density_and_factors<K: KernelSet>(
     rho.par_chunks_mut(CHUNK)
         .zip(work.alpha.par_chunks_mut(CHUNK))
         .zip(
-            work.gsum
-                .par_chunks_mut(CHUNK)
-                .zip(work.gb.par_chunks_mut(CHUNK)),
+            work.gsum.par_chunks_mut(CHUNK).zip(
+                work.gb
+                    .par_chunks_mut(CHUNK)
+                    .zip(work.rho_b.par_chunks_mut(CHUNK)),
+            ),
         )
         .zip(
             nl.chunks
@@ -285,62 +299,70 @@ pub fn density_and_factors<K: KernelSet>(
                 .zip(work.pair_gs.par_iter_mut().zip(work.pair_b.par_iter_mut())),
         )
         .enumerate()
-        .for_each(|(c, (((rho, alpha), (gs, gbs)), ((nl, bl), (pgs, pbs))))| {
-            nl.clear(c * CHUNK);
-            bl.clear(c * CHUNK);
-            pgs.clear();
-            pbs.clear();
-            for l in 0..rho.len() {
-                let i = c * CHUNK + l;
-                let xi = x[i];
-                let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
-                grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
-                    s += k.w(r2);
-                    if j == i {
-                        return;
-                    }
-                    nl.push(i, j);
-                    if r2 <= 1e-24 {
-                        pgs.push(0);
-                        return;
-                    }
-                    let inv_r = 1.0 / r2.sqrt();
-                    let code = codec.encode(m * k.grad_scale(r2 * inv_r, inv_r));
-                    pgs.push(code);
-                    // the sums from the stored factor, as the sweeps will see it
-                    let mg = codec.decode(code);
-                    let gw = xij * mg;
-                    g += gw;
-                    g2 += gw.norm_squared();
-                });
-                nl.end_particle();
-                let mut r = m * s;
-                let mut gb = Vec3::zeros();
-                if let Some(b) = bnd {
-                    b.for_each_neighbor(&xi, h, |j, xib, r2| {
-                        r += b.psi[j] * k.w(r2);
-                        bl.push(i, j);
+        .for_each(
+            |(c, (((rho, alpha), (gs, (gbs, rbs))), ((nl, bl), (pgs, pbs))))| {
+                nl.clear(c * CHUNK);
+                bl.clear(c * CHUNK);
+                pgs.clear();
+                pbs.clear();
+                for l in 0..rho.len() {
+                    let i = c * CHUNK + l;
+                    let xi = x[i];
+                    let (mut s, mut g, mut g2) = (0.0 as Real, Vec3::zeros(), 0.0 as Real);
+                    grid.for_each_neighbor(x, &xi, h, |j, xij, r2| {
+                        s += k.w(r2);
+                        if j == i {
+                            return;
+                        }
+                        nl.push(i, j);
                         if r2 <= 1e-24 {
-                            pbs.push(0.0);
+                            pgs.push(0);
                             return;
                         }
                         let inv_r = 1.0 / r2.sqrt();
-                        let f = b.psi[j] * k.grad_scale(r2 * inv_r, inv_r);
-                        pbs.push(f);
-                        gb += xib * f;
+                        let code = codec.encode(m * k.grad_scale(r2 * inv_r, inv_r));
+                        pgs.push(code);
+                        // the sums from the stored factor, as the sweeps will see it
+                        let mg = codec.decode(code);
+                        let gw = xij * mg;
+                        g += gw;
+                        g2 += gw.norm_squared();
                     });
+                    nl.end_particle();
+                    let mut r = m * s;
+                    let mut gb = Vec3::zeros();
+                    let mut rb = 0.0 as Real;
+                    if let Some(b) = bnd {
+                        b.for_each_neighbor(&xi, h, |j, xib, r2| {
+                            // summed into ρ in the loop as before the wall part was kept
+                            // apart: the same rounding, the same realisation
+                            let wb = b.psi[j] * k.w(r2);
+                            r += wb;
+                            rb += wb;
+                            bl.push(i, j);
+                            if r2 <= 1e-24 {
+                                pbs.push(0.0);
+                                return;
+                            }
+                            let inv_r = 1.0 / r2.sqrt();
+                            let f = b.psi[j] * k.grad_scale(r2 * inv_r, inv_r);
+                            pbs.push(f);
+                            gb += xib * f;
+                        });
+                    }
+                    bl.end_particle();
+                    rbs[l] = rb;
+                    // the Jacobi diagonal as if the wall's stiffness followed the particle's own
+                    // (κ_b = κ_i): twice the boundary gradient in the velocity change, once in the
+                    // density change
+                    let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
+                    rho[l] = r;
+                    alpha[l] = if d > eps { r / d } else { 0.0 };
+                    gs[l] = g + gb;
+                    gbs[l] = gb;
                 }
-                bl.end_particle();
-                // the Jacobi diagonal as if the wall's stiffness followed the particle's own
-                // (κ_b = κ_i): twice the boundary gradient in the velocity change, once in the
-                // density change
-                let d = (g + gb * 2.0).dot(&(g + gb)) + g2;
-                rho[l] = r;
-                alpha[l] = if d > eps { r / d } else { 0.0 };
-                gs[l] = g + gb;
-                gbs[l] = gb;
-            }
-        });
+            },
+        );
     if let Some(b) = bnd {
         work.wall.prepare(k, grid, b, x, bl, gravity, accel);
     }
@@ -359,11 +381,11 @@ fn sweep_stiffness(
     (nl, pair_gs, codec): (&NeighborLists, &[Vec<u16>], PairCodec),
     x: &[Vec3],
     v: &[Vec3],
-    (gsum, vb_div): (&[Vec3], &[Real]),
+    (gsum, gb, vb_div): (&[Vec3], &[Vec3], &[Real]),
     q: &mut [Real],
     (err, owned): (&mut [Real], Option<&[bool]>),
     parts: &mut Vec<(u128, f64)>,
-    stiffness: impl Fn(usize, Real) -> (Real, Real) + Sync,
+    stiffness: impl Fn(usize, Real, Real) -> (Real, Real) + Sync,
 ) -> (u128, f64) {
     parts.clear();
     parts.resize(q.len().div_ceil(CHUNK), (0, 0.0));
@@ -382,11 +404,14 @@ fn sweep_stiffness(
                     s += v[j].dot(&(xi - x[j])) * codec.decode(g);
                 });
                 let mut d = v[i].dot(&gsum[i]) - s;
+                // the boundary part alone, Σ_b ψ_b (v_i − v_b)·∇W_ib
+                let mut db = gb.get(i).map_or(0.0, |g| v[i].dot(g));
                 if let Some(w) = vb_div.get(i) {
                     // a moving wall: the relative velocity v_i − v_b against its samples
                     d -= w;
+                    db -= w;
                 }
-                let (qi, e) = stiffness(i, d);
+                let (qi, e) = stiffness(i, d, db);
                 *ql = qi;
                 errs[l] = e;
                 if owned.is_none_or(|o| o[i]) {
@@ -472,6 +497,8 @@ pub struct System<'a> {
     pub rho0: Real,
     /// `Σ_b ψ_b v_b·∇W_ib` of every particle ([`wall_divergence`]; empty: walls at rest).
     pub vb_div: &'a [Real],
+    /// The boundary density of `holdOffWalls` ([`super::hold_off_walls::threshold`]).
+    pub rho_b_rest: Real,
     /// The owned particles, the reductions and the halo's velocities of a subdomain
     /// ([`crate::solver::Whole`]: every particle is here).
     pub halo: &'a dyn Halo,
@@ -544,11 +571,11 @@ impl System<'_> {
                 (self.nl, &work.pair_gs, work.codec),
                 self.x,
                 v,
-                (&work.gsum, self.vb_div),
+                (&work.gsum, &work.gb, self.vb_div),
                 &mut work.q,
                 (&mut work.err, None),
                 &mut work.parts,
-                |i, d| {
+                |i, d, _| {
                     let q = if compressing(i, d) {
                         0.5 * kap[i].max(0.0) / (rho[i] * scale.1)
                     } else {
@@ -597,11 +624,12 @@ impl System<'_> {
         scale: (Real, Real),
         (tol, tol_worst, min, max): (f64, f64, u32, u32),
         (norm, norm_worst): (f64, f64),
-        stiffness: impl Fn(usize, Real, Real) -> (Real, Real) + Sync,
+        stiffness: impl Fn(usize, Real, Real, Real) -> (Real, Real) + Sync,
     ) -> (u32, f64, f64) {
         let Work {
             alpha,
             gsum,
+            gb,
             q,
             err,
             parts,
@@ -616,10 +644,10 @@ impl System<'_> {
         let count = owned.map_or(v.len(), |o| o.iter().filter(|&&o| o).count());
         let mut it = 0;
         loop {
-            let g = (gsum.as_slice(), self.vb_div);
+            let g = (gsum.as_slice(), gb.as_slice(), self.vb_div);
             let e = (&mut err[..], owned);
-            let (sum, worst) = sweep_stiffness(lists, self.x, v, g, q, e, parts, |i, d| {
-                stiffness(i, d, alpha[i])
+            let (sum, worst) = sweep_stiffness(lists, self.x, v, g, q, e, parts, |i, d, db| {
+                stiffness(i, d, db, alpha[i])
             });
             let (sum, worst, count) = self.halo.reduce(sum, worst, count as u64);
             let mean = sum as f64 / FIXED_POINT_SCALE / count.max(1) as f64;
@@ -659,7 +687,7 @@ impl System<'_> {
             cfg.max_iterations,
         );
         let (iterations, mean, worst) =
-            self.iterate(work, v, kappa, (dt, 1.0), limits, norm, |i, d, alpha| {
+            self.iterate(work, v, kappa, (dt, 1.0), limits, norm, |i, d, _, alpha| {
                 // ρ* clamped at ρ0: an expanded particle (a free surface) is not pulled
                 let e = (rho[i] + dt * d - rho0).max(0.0);
                 (e * inv_dt2 * alpha / rho[i], e)
@@ -690,6 +718,12 @@ impl System<'_> {
         // a particle touching a wall is always counted (see the module notes)
         let full = |i: usize| self.nl.len(i) + self.bl.len(i) >= MIN_NEIGHBOURS_V;
         let counted = |i: usize| self.bl.len(i) > 0 || full(i);
+        // out of `work` while the solve borrows it
+        let rho_b = std::mem::take(&mut work.rho_b);
+        let rest = self.rho_b_rest * Real::from(u8::from(cfg.hold_off_walls));
+        let rho0 = self.rho0;
+        let against_wall =
+            |i: usize| rest > 0.0 && rho[i] < rho0 && rho_b.get(i).is_some_and(|&b| b >= rest);
         // κ^v is kept as a pressure over density, `Δt κ^v / Δt`, so that `p = ρ (κ + κ^v)`
         let to_kappa = 1.0 / dt;
         // no warm start where the neighbourhood is deficient (see the module notes)
@@ -710,12 +744,15 @@ impl System<'_> {
             (1.0, to_kappa),
             limits,
             norm,
-            |i, d, alpha| {
-                // only compression is corrected, and not in a splash
+            |i, d, db, alpha| {
+                // only compression is corrected, and not in a splash; an expanded particle
+                // nearer a wall than the rest distance does not approach it further
+                let d = if against_wall(i) { d.max(db) } else { d };
                 let e = if counted(i) { d.max(0.0) } else { 0.0 };
                 (e * alpha / rho[i], e)
             },
         );
+        work.rho_b = rho_b;
         work.wall.finish(to_kappa, true);
         Solve {
             iterations,

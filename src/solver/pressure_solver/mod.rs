@@ -11,6 +11,7 @@
 //!   `artificial` viscosity).
 
 pub mod dfsph_bender2017;
+pub mod hold_off_walls;
 pub mod pair_codec;
 pub mod wall_pressure_band2018;
 
