@@ -29,7 +29,7 @@ pub struct Dfsph<K: KernelSet> {
     stats: SolverStats,
     /// The moving walls' part of every particle's divergence (empty: walls at rest).
     vb_div: Vec<Real>,
-    /// [`hold_off_walls::threshold`] (0 without boundary particles).
+    /// [`hold_off_walls::threshold`] (0: `holdOffWalls` off, or no boundary particles).
     rho_b_rest: Real,
 }
 
@@ -59,7 +59,7 @@ impl<K: KernelSet> Dfsph<K> {
         let mut work = dfsph_bender2017::Work::default();
         work.try_reserve(n, CHUNK, sys.expected_neighbours())?;
         let st = &sys.setup;
-        let rho_b_rest = if sys.bnd.is_some() {
+        let rho_b_rest = if cfg.hold_off_walls && sys.bnd.is_some() {
             hold_off_walls::threshold(&sys.k, st.mass, st.spacing)
         } else {
             0.0

@@ -138,7 +138,14 @@ pub fn sample(
     // boxes only (owner 0 the domain's exterior): a mesh's part is cut obliquely, and
     // merged along an axis its sample would leave the normal
     let is_box = |owner: u16| owner == 0 || matches!(obstacles[owner as usize - 1], Solid::Box(_));
-    let merged = merge_light_parts(&mixed, &parts, cells_of, &in_grid, &near_open, &is_box);
+    let merged = merge_light_parts(
+        &mixed,
+        (&parts, &part_of),
+        cells_of,
+        &in_grid,
+        &near_open,
+        &is_box,
+    );
     let mut out = Samples::default();
     let what = "the boundary samples";
     let mut add = |x: Vec3, p: Real, owner: u16| -> Result<(), AllocError> {
@@ -161,16 +168,14 @@ pub fn sample(
                     continue;
                 }
                 if cl != MIXED {
-                    let extra = merged.into.get(&(f, cl - 1));
-                    if near_open(c, &Cube::cell(c).centre()) || extra.is_some() {
-                        match extra {
-                            None => add(at(c), psi, cl - 1)?,
-                            Some(&(v, m)) => {
-                                let centre = Cube::cell(c).centre();
-                                let (v, m) = (1.0 + v, std::array::from_fn(|q| centre[q] + m[q]));
-                                add(sample_at(v, m), psi * v as Real, cl - 1)?;
-                            }
+                    let centre = Cube::cell(c).centre();
+                    match merged.into.get(&(f, cl - 1)) {
+                        Some(&(v, m)) => {
+                            let (v, m) = (1.0 + v, std::array::from_fn(|q| centre[q] + m[q]));
+                            add(sample_at(v, m), psi * v as Real, cl - 1)?;
                         }
+                        None if near_open(c, &centre) => add(at(c), psi, cl - 1)?,
+                        None => {}
                     }
                     continue;
                 }
@@ -219,15 +224,13 @@ pub const MERGE_BELOW: f64 = 0.5;
 /// a cell or more (so no part is merged twice).
 fn merge_light_parts(
     mixed: &[usize],
-    parts: &[Vec<Part>],
+    (parts, part_of): (&[Vec<Part>], &HashMap<usize, usize>),
     (class, idx, cell_of): CellMaps,
     in_grid: &dyn Fn([i64; 3]) -> bool,
     kept: &dyn Fn([i64; 3], &[f64; 3]) -> bool,
     is_box: &dyn Fn(u16) -> bool,
 ) -> Merged {
     let mut out = Merged::default();
-    let part_index: HashMap<usize, usize> =
-        mixed.iter().enumerate().map(|(i, &f)| (f, i)).collect();
     for (pi, &f) in mixed.iter().enumerate() {
         let c = cell_of(f);
         let centre = Cube::cell(c).centre();
@@ -246,15 +249,11 @@ fn merge_light_parts(
                 continue;
             }
             let ft = idx(t);
-            let target_ok = if class[ft] == 1 + p.owner {
-                true
-            } else if class[ft] == MIXED {
-                parts[part_index[&ft]]
-                    .iter()
-                    .any(|tp| tp.owner == p.owner && tp.vol >= MERGE_BELOW)
-            } else {
-                false
-            };
+            let target_ok = class[ft] == 1 + p.owner
+                || (class[ft] == MIXED
+                    && parts[part_of[&ft]]
+                        .iter()
+                        .any(|tp| tp.owner == p.owner && tp.vol >= MERGE_BELOW));
             if !target_ok {
                 continue;
             }

@@ -497,7 +497,7 @@ pub struct System<'a> {
     pub rho0: Real,
     /// `Σ_b ψ_b v_b·∇W_ib` of every particle ([`wall_divergence`]; empty: walls at rest).
     pub vb_div: &'a [Real],
-    /// The boundary density of `holdOffWalls` ([`super::hold_off_walls::threshold`]).
+    /// The boundary density of `holdOffWalls` ([`super::hold_off_walls::threshold`]; 0: off).
     pub rho_b_rest: Real,
     /// The owned particles, the reductions and the halo's velocities of a subdomain
     /// ([`crate::solver::Whole`]: every particle is here).
@@ -720,8 +720,7 @@ impl System<'_> {
         let counted = |i: usize| self.bl.len(i) > 0 || full(i);
         // out of `work` while the solve borrows it
         let rho_b = std::mem::take(&mut work.rho_b);
-        let rest = self.rho_b_rest * Real::from(u8::from(cfg.hold_off_walls));
-        let rho0 = self.rho0;
+        let (rest, rho0) = (self.rho_b_rest, self.rho0);
         let against_wall =
             |i: usize| rest > 0.0 && rho[i] < rho0 && rho_b.get(i).is_some_and(|&b| b >= rest);
         // κ^v is kept as a pressure over density, `Δt κ^v / Δt`, so that `p = ρ (κ + κ^v)`
