@@ -54,6 +54,10 @@ pub enum Error {
         /// The time folder written at the stop.
         folder: String,
     },
+    /// A decomposed run (`-parallel`) cannot go on: what it does not support, or another
+    /// rank's failure.
+    #[error("parallel: {0}")]
+    Parallel(#[from] crate::parallel::distributed::DecomposeError),
     /// Bad command-line arguments.
     #[error("usage: {0}")]
     Usage(String),

@@ -34,6 +34,8 @@ cargo test --release --locked "${features[@]}"
 if [ ${#features[@]} -gt 0 ]; then
     echo "== MPI: the decomposed step on 1-4 Open MPI ranks"
     bash tests/mpi/run_checks.sh
+    echo "== MPI: mpirun -np N sph-solve -parallel against the serial run, file for file"
+    bash tests/mpi/solve_checks.sh
 fi
 echo "== python venv (.venv: sphpost[test], postprocessing/constraints.txt)"
 # off-screen rendering needs Mesa's EGL/GL libraries (present on the standard image)

@@ -1,11 +1,14 @@
 //! The two pipelines as library functions, so tests call exactly what the binaries call.
 
+mod engine;
 pub mod progress;
 mod solid_frames;
 pub mod solve;
+mod start;
+mod summary;
 pub mod surface;
 
-pub use solve::{run_solve, SolveOptions, SolveSummary};
+pub use solve::{run_solve, run_solve_decomposed, SolveOptions, SolveSummary};
 pub use surface::{run_reindex, run_surface, SurfaceOptions, SurfaceSummary, TimeSelect};
 
 /// OpenFOAM's utilities spell their long options with one dash (`-case`, `-latestTime`):

@@ -46,8 +46,20 @@ impl SolidFrames {
         restarted: bool,
         time: f64,
     ) -> Result<Self> {
+        Self::open_with(case, stepper, stepper.boundary(), restarted, time)
+    }
+
+    /// [`SolidFrames::open`] with the boundary samples `whole` (a decomposed run's rank 0 has
+    /// only its window's in its stepper).
+    pub(super) fn open_with(
+        case: &Case,
+        stepper: &dyn Stepper,
+        whole: Option<&BoundaryParticles>,
+        restarted: bool,
+        time: f64,
+    ) -> Result<Self> {
         let vtk = case.dir.join("VTK");
-        if let Some(b) = stepper.boundary() {
+        if let Some(b) = whole {
             write_boundary(&vtk.join("boundary.vtu"), b)?;
         }
         let mut frames = Self {

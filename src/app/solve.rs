@@ -2,11 +2,14 @@
 //! times and the run summary. Time folders are [`crate::io::time_folder`], function objects
 //! [`crate::function_objects`].
 
+use super::engine::{agree, agree_on, check_decomposable, share, Engine};
 use super::progress::Progress;
 use super::solid_frames::SolidFrames;
-use crate::case::control::{Control, StartFrom, StopAt, WriteControl};
+use super::start::{folder_writer, speed_origin, start_state, tidy, Start};
+pub use super::summary::SolveSummary;
+use crate::case::control::{Control, StopAt, WriteControl};
 use crate::case::foam;
-use crate::case::time_name::{folder_is, format_g, time_name};
+use crate::case::time_name::format_g;
 use crate::case::Case;
 use crate::error::{Error, Result};
 use crate::function_objects::{self as fo, FunctionObjects};
@@ -14,10 +17,10 @@ use crate::io::foam_fields as ff;
 use crate::io::series::Series;
 use crate::io::time_folder::{self as tf, FolderFormat, Snapshot, TimeFolderWriter};
 use crate::memory::{set_stage, Stage};
-use crate::particles::ParticleSet;
-use crate::solver::pressure_solver::SolverStats;
+use crate::parallel::distributed::Decomposed;
+use crate::parallel::Comm;
 use crate::solver::time_step::land_on;
-use crate::solver::{try_new_stepper, Setup, Stepper};
+use crate::solver::{try_new_stepper, Setup};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -38,88 +41,6 @@ pub struct SolveOptions {
     pub dict: Option<std::path::PathBuf>,
 }
 
-/// What a run did, for the log and the benchmark.
-#[derive(Debug, Clone)]
-pub struct SolveSummary {
-    /// Fluid particles simulated (boundary particles not counted).
-    pub particles: usize,
-    /// Steps taken in this run.
-    pub steps: u64,
-    /// First and last simulated time \[s\].
-    pub start_time: f64,
-    /// Last simulated time \[s\].
-    pub end_time: f64,
-    /// Mean step \[s\].
-    pub mean_dt: f64,
-    /// Wall-clock seconds of the time loop.
-    pub wall_seconds: f64,
-    /// Particle-steps per wall-clock second.
-    pub particle_steps_per_second: f64,
-    /// Names of the time folders written.
-    pub written: Vec<String>,
-    /// Bytes of solver state per particle.
-    pub bytes_per_particle: f64,
-    /// `true` when the run resumed from a time folder.
-    pub restarted: bool,
-    /// Times a particle had crossed a solid's surface and was put back (boundary particles).
-    pub wall_crossings: u64,
-    /// The same by solid: the domain walls, then each obstacle by its geometryDict name.
-    pub wall_crossings_by_solid: Vec<(String, u64)>,
-    /// Iterations and errors of the implicit pressure solver over this run (`None` for WCSPH).
-    pub pressure_solver: Option<SolverStats>,
-}
-
-impl std::fmt::Display for SolveSummary {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "sph-solve summary")?;
-        writeln!(f, "  particles            {}", self.particles)?;
-        writeln!(
-            f,
-            "  simulated            {} s -> {} s{}",
-            self.start_time,
-            self.end_time,
-            if self.restarted { " (restart)" } else { "" }
-        )?;
-        writeln!(f, "  steps                {}", self.steps)?;
-        writeln!(f, "  mean dt              {:.4e} s", self.mean_dt)?;
-        writeln!(f, "  wall time            {:.2} s", self.wall_seconds)?;
-        writeln!(
-            f,
-            "  particle-steps/s     {:.3e}",
-            self.particle_steps_per_second
-        )?;
-        writeln!(f, "  solver bytes/particle {:.0}", self.bytes_per_particle)?;
-        write!(f, "  wall crossings caught {}", self.wall_crossings)?;
-        if self.wall_crossings_by_solid.len() > 1 {
-            let by: Vec<String> = self
-                .wall_crossings_by_solid
-                .iter()
-                .map(|(name, n)| format!("{name} {n}"))
-                .collect();
-            write!(f, " ({})", by.join(", "))?;
-        }
-        writeln!(f)?;
-        if let Some(st) = &self.pressure_solver {
-            let n = st.steps.max(1) as f64;
-            writeln!(
-                f,
-                "  pressure solver      {:.2} density + {:.2} divergence iterations per step; last errors {:.4} % and {:.4} %; {} steps not converged",
-                st.iterations as f64 / n,
-                st.iterations_v as f64 / n,
-                100.0 * st.density_error,
-                100.0 * st.divergence_error,
-                st.unconverged
-            )?;
-            let [w, p999, p99] = st.density_error_percentiles_max.map(|e| 100.0 * e);
-            writeln!(
-                f,
-                "  density error        largest over the steps: worst particle {w:.3} %, 99.9th percentile {p999:.3} %, 99th {p99:.3} %"
-            )?;
-        }
-        write!(f, "  time folders written {}", self.written.len())
-    }
-}
-
 /// Runs the case in `dir` to `endTime`.
 pub fn run_solve(dir: &Path, opts: &SolveOptions) -> Result<SolveSummary> {
     let mut case = Case::open_with(dir, opts.dict.as_deref())?;
@@ -128,7 +49,29 @@ pub fn run_solve(dir: &Path, opts: &SolveOptions) -> Result<SolveSummary> {
         case.control.forces.clear();
         case.control.heights.clear();
     }
-    super::with_threads(opts.threads, || solve_case(&case, opts))
+    super::with_threads(opts.threads, || solve_case(&case, opts, None))
+}
+
+/// Runs the case in `dir` as one rank of a decomposed run over `comm` (`sph-solve -parallel`,
+/// every rank calling this): the same time folders, frames and probe files as [`run_solve`],
+/// byte for byte, written by all ranks together (rank 0 prints the progress). It runs on the
+/// calling thread, in the caller's rayon pool (`opts.threads` is the caller's to apply): MPI
+/// is called from the thread that initialised it.
+pub fn run_solve_decomposed(
+    dir: &Path,
+    opts: &SolveOptions,
+    comm: &dyn Comm,
+) -> Result<SolveSummary> {
+    crate::case::decompose::check(dir, comm.size())?;
+    let mut case = Case::open_with(dir, opts.dict.as_deref())?;
+    if opts.no_function_objects {
+        case.control.probes.clear();
+        case.control.forces.clear();
+        case.control.heights.clear();
+    }
+    let mut opts = opts.clone();
+    opts.quiet |= comm.rank() != 0;
+    solve_case(&case, &opts, Some(comm))
 }
 
 /// Why a run stopped before its end time.
@@ -190,167 +133,12 @@ fn check_step(
     }
 }
 
-/// Where the particles' velocities of a run's first step came from, for [`Run::step_cause`].
-fn speed_origin(case: &Case, restarted: bool, folder: &str) -> String {
-    if restarted {
-        return format!("the velocities read from time folder {folder} (lagrangian/*/U)");
-    }
-    let fastest = case
-        .geometry
-        .fluid
-        .iter()
-        .max_by(|a, b| a.velocity.norm().total_cmp(&b.velocity.norm()));
-    // single precision's shortest digits, in exponent form when long (`1e20`)
-    let show = |v: f32| {
-        if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
-            format!("{v:e}")
-        } else {
-            format!("{v}")
-        }
-    };
-    match fastest {
-        Some(b) if b.velocity.norm() > 0.0 => format!(
-            "fluid block '{}' starts at velocity ({} {} {}) m/s in system/geometryDict",
-            b.name,
-            show(b.velocity.x),
-            show(b.velocity.y),
-            show(b.velocity.z)
-        ),
-        _ => "the fluid blocks start at rest".into(),
-    }
-}
-
-/// Where a run starts: a time folder (restart) or a fresh seeding.
-struct Start {
-    particles: ParticleSet,
-    time: f64,
-    step: u64,
-    restarted: bool,
-    /// The start folder's name (the start time's name when seeding).
-    name: String,
-    /// The complete time folders of the case at the start.
-    folders: Vec<(f64, String)>,
-}
-
-/// Puts back what a kill left, then reads the start state: the time folder `startFrom` names,
-/// or a fresh seeding when there is none.
-fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start> {
-    let c = &case.control;
-    let cloud = &case.sph.cloud;
-    // what a kill between two renames left is put back first
-    for name in tf::recover_interrupted_writes(&case.dir)? {
-        progress.line(&format!(
-            "Restored time folder {name} (an earlier run stopped while replacing it)"
-        ));
-    }
-    for w in &case.warnings {
-        eprintln!("sph-solve: warning: {w}");
-    }
-    fo::remove_temporaries(case);
-    let folders = tf::time_folders(&case.dir, cloud)?;
-    let start_folder = match c.start_from {
-        StartFrom::LatestTime => folders.last().cloned(),
-        StartFrom::FirstTime => folders.first().cloned(),
-        StartFrom::StartTime => folders
-            .iter()
-            .find(|(t, name)| folder_is(name, *t, c.start_time))
-            .cloned(),
-    };
-    if let Some((_, name)) = start_folder {
-        let folder = case.dir.join(&name);
-        set_stage(Stage::ReadingFields, 0);
-        let (particles, time, step) = tf::read_state(&folder, cloud)?;
-        tf::check_state_fits(&folder, setup.spacing, setup.mass)?;
-        progress.line(&format!(
-            "Resuming from time folder {name} (t = {time} s, step {step}, {} particles)",
-            particles.len()
-        ));
-        return Ok(Start {
-            particles,
-            time,
-            step,
-            restarted: true,
-            name,
-            folders,
-        });
-    }
-    set_stage(Stage::Seeding, 0);
-    let (particles, dropped) = case.try_initial_particles(setup)?;
-    if particles.is_empty() {
-        return Err(Error::Setup(format!(
-            "{}: seeding at particleSpacing {} m produced no particle: check the fluid blocks of system/geometryDict",
-            case.dir.display(),
-            setup.spacing
-        )));
-    }
-    progress.line(&format!(
-        "Seeded {} particles at spacing {} m (mass {:.4e} kg)",
-        particles.len(),
-        setup.spacing,
-        setup.mass
-    ));
-    for line in dropped_lines(case, &dropped) {
-        progress.line(&line);
-    }
-    Ok(Start {
-        particles,
-        time: c.start_time,
-        step: 0,
-        restarted: false,
-        name: time_name(c.start_time, c.time_precision),
-        folders,
-    })
-}
-
-/// One line per fluid block with lattice points that an obstacle holds (not seeded): the
-/// water that a block overlapping an obstacle does not get.
-fn dropped_lines(case: &Case, dropped: &[usize]) -> Vec<String> {
-    let blocks = &case.geometry.fluid;
-    blocks
-        .iter()
-        .zip(dropped)
-        .filter(|(_, &n)| n > 0)
-        .map(|(b, n)| {
-            format!(
-                "  fluid block '{}': {n} lattice points lie in an obstacle and were not seeded",
-                b.name
-            )
-        })
-        .collect()
-}
-
-/// The time folder writer of a run from `start`, with the particle series made whole at a
-/// restart.
-fn folder_writer(case: &Case, start: &Start, progress: &Progress) -> Result<TimeFolderWriter> {
-    let c = &case.control;
-    let series = if start.restarted {
-        let rebuilt = tf::rebuild_series(&case.dir, &case.sph.cloud, &start.folders, start.time)?;
-        if let Some(line) = rebuilt.notice() {
-            progress.line(&line);
-        }
-        rebuilt.series
-    } else {
-        Series::new(&case.dir.join("VTK"), "particles", "vtu")
-    };
-    let first_folder = start
-        .folders
-        .first()
-        .map(|f| f.1.clone())
-        .unwrap_or_else(|| start.name.clone());
-    Ok(TimeFolderWriter::new(
-        &case.dir,
-        &case.sph.cloud,
-        series,
-        c.time_precision,
-        Some(first_folder),
-    ))
-}
-
 /// A run in progress: the stepper, its outputs and the run control as it stands.
-struct Run {
+struct Run<'c> {
     progress: Progress,
     setup: Setup,
-    stepper: Box<dyn Stepper>,
+    engine: Engine<'c>,
+    cloud: String,
     writer: TimeFolderWriter,
     /// The frames of the solids that move, and the samples at the start.
     solid_frames: SolidFrames,
@@ -379,20 +167,31 @@ struct Run {
     speed_origin: String,
 }
 
-fn solve_case(case: &Case, opts: &SolveOptions) -> Result<SolveSummary> {
-    let mut run = Run::open(case, opts)?;
+fn solve_case(case: &Case, opts: &SolveOptions, comm: Option<&dyn Comm>) -> Result<SolveSummary> {
+    let mut run = Run::open(case, opts, comm)?;
     let stopped = run.time_loop(opts)?;
     run.finish(stopped)
 }
 
-impl Run {
+impl<'c> Run<'c> {
     /// Reads the start state, opens every output and writes the first time folder of a fresh
     /// run.
-    fn open(case: &Case, opts: &SolveOptions) -> Result<Self> {
+    fn open(case: &Case, opts: &SolveOptions, comm: Option<&'c dyn Comm>) -> Result<Self> {
         let c = &case.control;
+        if comm.is_some() {
+            check_decomposable(case)?;
+        }
+        let rank = comm.map_or(0, |c| c.rank());
         let setup = case.solver_setup();
         let progress = Progress::new(1000, opts.quiet);
-        let mut start = start_state(case, &setup, &progress)?;
+        // rank 0 tidies the case before any rank lists its time folders
+        let tidied = if rank == 0 {
+            tidy(case, &progress)
+        } else {
+            Ok(())
+        };
+        agree_on(comm, tidied)?;
+        let mut start = agree_on(comm, start_state(case, &setup, &progress))?;
         if let Err((_, why)) = c.check_budget(start.time) {
             return Err(Error::Setup(format!(
                 "{}: {why}",
@@ -403,15 +202,41 @@ impl Run {
         let particles = std::mem::take(&mut start.particles);
         let n = particles.len();
         set_stage(Stage::SolverBuffers, n);
-        let mut stepper = try_new_stepper(setup.clone(), particles)?;
+        let mut engine = match comm {
+            None => Engine::Serial(try_new_stepper(setup.clone(), particles)?),
+            Some(c) => {
+                let mine = share(particles, c.rank(), c.size());
+                Engine::Decomposed(Box::new(Decomposed::new(c, setup.clone(), mine)?))
+            }
+        };
         set_stage(Stage::Writing, n);
         let (lo, hi) = (case.geometry.domain.min, case.geometry.domain.max);
-        ff::write_box_mesh(&case.dir, lo, hi)?;
-        let writer = folder_writer(case, &start, &progress)?;
-        let objects = FunctionObjects::open(case, &start.name)?;
-        for w in fo::probes::location_warnings(case) {
-            // a warning, not an error: the probe reads nan while dry
-            eprintln!("sph-solve: warning: {w}");
+        // rank 0 writes what the case has once; the others take part in the collectives
+        let once = match rank {
+            0 => ff::write_box_mesh(&case.dir, lo, hi).map_err(Error::from),
+            _ => Ok(()),
+        };
+        let writer = once.and_then(|_| match rank {
+            0 => folder_writer(case, &start, &progress),
+            _ => Ok(TimeFolderWriter::new(
+                &case.dir,
+                &case.sph.cloud,
+                Series::new(&case.dir.join("VTK"), "particles", "vtu"),
+                c.time_precision,
+                None,
+            )),
+        });
+        let writer = agree(&engine, writer)?;
+        let objects = match rank {
+            0 => FunctionObjects::open(case, &start.name),
+            _ => Ok(FunctionObjects::ghost(case)),
+        };
+        let objects = agree(&engine, objects)?;
+        if rank == 0 {
+            for w in fo::probes::location_warnings(case) {
+                // a warning, not an error: the probe reads nan while dry
+                eprintln!("sph-solve: warning: {w}");
+            }
         }
         let Start {
             time,
@@ -420,24 +245,43 @@ impl Run {
             name: start_name,
             ..
         } = start;
-        if let (true, Some(m)) = (restarted, stepper.moving_solids_mut()) {
-            // the floating bodies where the start folder has them
-            let names: Vec<String> = m.rigid_states().iter().map(|r| r.0.to_string()).collect();
-            for name in names {
-                let st = tf::rigid_bodies::read_state(&case.dir.join(&start_name), &name)?;
-                m.set_rigid_state(&name, st);
+        let frames = match &mut engine {
+            Engine::Serial(stepper) => {
+                if let (true, Some(m)) = (restarted, stepper.moving_solids_mut()) {
+                    // the floating bodies where the start folder has them
+                    let names: Vec<String> =
+                        m.rigid_states().iter().map(|r| r.0.to_string()).collect();
+                    for name in names {
+                        let st = tf::rigid_bodies::read_state(&case.dir.join(&start_name), &name)?;
+                        m.set_rigid_state(&name, st);
+                    }
+                }
+                // the solids in prescribed motion where their laws have them at the start time
+                stepper.place_solids(time);
+                let frames = SolidFrames::open(case, stepper.as_ref(), restarted, time)?;
+                set_stage(Stage::Stepping, n);
+                stepper.compute();
+                Ok(frames)
             }
-        }
-        // the solids in prescribed motion where their laws have them at the start time
-        stepper.place_solids(time);
-        let solid_frames = SolidFrames::open(case, stepper.as_ref(), restarted, time)?;
-        set_stage(Stage::Stepping, n);
-        stepper.compute();
+            // no solid moves (check_decomposable); rank 0 writes the whole boundary once
+            Engine::Decomposed(d) => match rank {
+                0 => d.whole_boundary().map_err(Error::from).and_then(|b| {
+                    SolidFrames::open_with(case, d.stepper(), b.as_ref(), restarted, time)
+                }),
+                _ => SolidFrames::open_with(case, d.stepper(), None, restarted, time),
+            },
+        };
+        let solid_frames = agree(&engine, frames)?;
+        let n = match &engine {
+            Engine::Decomposed(d) => d.total_particles() as usize,
+            Engine::Serial(_) => n,
+        };
         let now = Instant::now();
         let mut run = Self {
             progress,
             setup,
-            stepper,
+            engine,
+            cloud: case.sph.cloud.clone(),
             writer,
             solid_frames,
             objects,
@@ -472,18 +316,20 @@ impl Run {
     /// Writes the time folder of the current state, `dt` the last step; returns its name.
     fn write(&mut self, dt: f64) -> Result<String> {
         set_stage(Stage::Writing, self.n);
-        let st = self.stepper.setup();
+        let stepper = self.engine.stepper();
+        let st = stepper.setup();
         // the floating bodies' state, so that a restart continues bit for bit
-        let bodies = self.stepper.moving_solids().map(|m| m.rigid_states());
+        let bodies = stepper.moving_solids().map(|m| m.rigid_states());
         let uniform: Vec<(&str, String)> = match &bodies {
             Some(b) if !b.is_empty() => {
                 vec![(tf::rigid_bodies::OBJECT, tf::rigid_bodies::state_text(b))]
             }
             _ => Vec::new(),
         };
+        let owned = self.engine.owned();
         let snap = Snapshot {
             uniform: &uniform,
-            particles: self.stepper.particles(),
+            particles: &owned,
             time: self.t,
             step: self.step,
             dt,
@@ -495,12 +341,29 @@ impl Run {
             compressed: self.ctl.write_compression,
             purge_write: self.ctl.purge_write,
         };
-        let written = self.writer.write(&snap, fmt)?;
+        let written = match self.engine.comm() {
+            None => self.writer.write(&snap, fmt)?,
+            Some(comm) => {
+                let writer = (comm.rank() == 0).then_some(&mut self.writer);
+                let w = crate::parallel::output::write_time_folder(
+                    comm,
+                    writer,
+                    &self.cloud,
+                    &snap,
+                    fmt,
+                )?;
+                if comm.rank() != 0 {
+                    self.writer.written.push(w.name.clone());
+                }
+                w
+            }
+        };
+        drop(owned);
         if let Some(line) = &written.notice {
             self.progress.line(line);
         }
         // the moving solids' frames (boundary samples and surfaces), then their indices
-        self.solid_frames.write(self.stepper.as_ref(), self.t)?;
+        self.solid_frames.write(self.engine.stepper(), self.t)?;
         set_stage(Stage::Stepping, self.n);
         Ok(written.name)
     }
@@ -519,6 +382,12 @@ impl Run {
                 .as_ref()
                 .map(|s| s.load(std::sync::atomic::Ordering::SeqCst))
                 .filter(|&s| s != 0);
+            // a signal to any rank stops every rank at the same step
+            let signal = match self.engine.comm() {
+                None => signal,
+                Some(_) => Some(self.engine.max_u64(signal.unwrap_or(0) as u64) as usize)
+                    .filter(|&s| s != 0),
+            };
             let ctl = &self.ctl;
             let (end, interval, eps_t) = (ctl.end_time, ctl.write_interval, ctl.time_tolerance());
             let (t, step) = (self.t, self.step);
@@ -545,7 +414,8 @@ impl Run {
                 );
             if due {
                 let name = self.write(dt)?;
-                self.objects.flush()?;
+                let flushed = self.objects.flush();
+                agree(&self.engine, flushed)?;
                 self.report_write(&name, dt);
             }
             if stopped.is_some() {
@@ -561,8 +431,8 @@ impl Run {
         let ctl = &self.ctl;
         let (end, interval, eps_t) = (ctl.end_time, ctl.write_interval, ctl.time_tolerance());
         let (t, step) = (self.t, self.step);
-        self.objects.record(self.stepper.as_ref(), t, step)?;
-        let (v_max, a_max) = self.stepper.extremes();
+        self.engine.record(&mut self.objects, t, step)?;
+        let (v_max, a_max) = self.engine.extremes();
         let stable = self.setup.limits.stable_dt(v_max, a_max);
         let dt = if ctl.adjust_time_step {
             stable.min(ctl.max_delta_t)
@@ -583,10 +453,9 @@ impl Run {
         }
         let (dt, lands) = land_on(t, target, dt);
         let t_new = if lands { target } else { t + dt };
-        self.stepper.advance(dt, step + 1, t_new)?;
+        self.engine.advance(dt, step + 1, t_new)?;
         self.step += 1;
         self.t = t_new;
-        self.stepper.compute();
         Ok(dt)
     }
 
@@ -623,7 +492,8 @@ impl Run {
             return;
         }
         let now = modified(&self.dict.0);
-        if now == self.dict.1 || !settled(now) {
+        // every rank of a decomposed run reads it when any rank sees it changed
+        if !self.engine.any(now != self.dict.1 && settled(now)) {
             return;
         }
         self.dict.1 = now;
@@ -663,7 +533,7 @@ impl Run {
         } else {
             0.0
         };
-        let solver = match self.stepper.solver_stats() {
+        let solver = match self.engine.stepper().solver_stats() {
             Some(st) => {
                 // iterations per step since the last write, and this step's errors
                 let (s0, i0, v0) = self.last_stats;
@@ -714,9 +584,10 @@ impl Run {
         let (t, step) = (self.t, self.step);
         // the state at the end time is sampled too (the loop samples at the start of each step)
         if step > self.step_start {
-            self.objects.record(self.stepper.as_ref(), t, step)?;
+            self.engine.record(&mut self.objects, t, step)?;
         }
-        self.objects.flush()?;
+        let flushed = self.objects.flush();
+        agree(&self.engine, flushed)?;
         self.progress.finish();
         let last = self.writer.written.last().cloned();
         match stopped {
@@ -741,6 +612,7 @@ impl Run {
         }
         let wall = self.loop_start.elapsed().as_secs_f64();
         let steps = step - self.step_start;
+        let crossings = self.engine.wall_crossings();
         let n = self.n;
         Ok(SolveSummary {
             particles: n,
@@ -759,15 +631,16 @@ impl Run {
                 0.0
             },
             written: std::mem::take(&mut self.writer.written),
-            bytes_per_particle: self.stepper.memory_bytes() as f64 / n.max(1) as f64,
-            wall_crossings: self.stepper.wall_crossings(),
+            bytes_per_particle: self.engine.stepper().memory_bytes() as f64
+                / self.engine.owned_len().max(1) as f64,
+            wall_crossings: crossings.0,
             wall_crossings_by_solid: self
                 .solid_names
                 .iter()
                 .cloned()
-                .zip(self.stepper.wall_crossings_by_solid().iter().copied())
+                .zip(crossings.1.iter().copied())
                 .collect(),
-            pressure_solver: self.stepper.solver_stats(),
+            pressure_solver: self.engine.stepper().solver_stats(),
             restarted: self.restarted,
         })
     }

@@ -38,6 +38,10 @@ struct Args {
     /// Print every selectable method with its parameters (Markdown) and exit
     #[arg(long)]
     list_methods: bool,
+    /// Run as one rank of a decomposed run: `mpirun -np N sph-solve -parallel CASE` (the
+    /// build with `--features mpi`; system/decomposeParDict as OpenFOAM's)
+    #[arg(long)]
+    parallel: bool,
 }
 
 /// A failed allocation that is not fallible is one line naming its bytes and the stage, and
@@ -49,7 +53,14 @@ fn main() -> ExitCode {
     sphwater::app::end_on_closed_pipe();
     let argv = sphwater::app::openfoam_args(
         std::env::args_os(),
-        &["case", "help", "listTimes", "noFunctionObjects", "dict"],
+        &[
+            "case",
+            "help",
+            "listTimes",
+            "noFunctionObjects",
+            "dict",
+            "parallel",
+        ],
     );
     match run(Args::parse_from(argv)) {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,9 +127,51 @@ fn run(args: Args) -> Result<(), Box<sphwater::Error>> {
         no_function_objects: args.no_function_objects,
         dict: args.dict,
     };
-    let summary = sphwater::app::run_solve(&case, &opts)?;
+    let summary = if args.parallel {
+        match run_parallel(&case, &opts)? {
+            Some(s) => s,
+            // the summary is rank 0's to print
+            None => return Ok(()),
+        }
+    } else {
+        sphwater::app::run_solve(&case, &opts)?
+    };
     if !args.quiet {
         println!("{summary}");
     }
     Ok(())
+}
+
+/// `-parallel`: this process as one rank of `MPI_COMM_WORLD`; the summary on rank 0.
+#[cfg(feature = "mpi")]
+fn run_parallel(
+    case: &std::path::Path,
+    opts: &sphwater::app::SolveOptions,
+) -> Result<Option<sphwater::app::SolveSummary>, Box<sphwater::Error>> {
+    use sphwater::parallel::{mpi_comm::MpiComm, Comm};
+    let Some(universe) = mpi::initialize() else {
+        return Err(Box::new(sphwater::Error::Usage(
+            "-parallel: MPI could not be initialised".into(),
+        )));
+    };
+    let comm = MpiComm::new(mpi::traits::Communicator::duplicate(&universe.world()));
+    // the worker threads of this rank; the time loop and every MPI call stay on this thread
+    if let Some(n) = opts.threads {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global();
+    }
+    let summary = sphwater::app::run_solve_decomposed(case, opts, &comm)?;
+    Ok((comm.rank() == 0).then_some(summary))
+}
+
+/// `-parallel` in a build without MPI: a clear error.
+#[cfg(not(feature = "mpi"))]
+fn run_parallel(
+    _: &std::path::Path,
+    _: &sphwater::app::SolveOptions,
+) -> Result<Option<sphwater::app::SolveSummary>, Box<sphwater::Error>> {
+    Err(Box::new(sphwater::Error::Usage(
+        "-parallel needs the distributed build: cargo install --path . --features mpi (Open MPI: apt-get install libopenmpi-dev openmpi-bin libclang-dev), then mpirun -np N sph-solve -parallel CASE".into(),
+    )))
 }

@@ -6,6 +6,7 @@
 //! is refused with the estimate before any folder is read or written.
 
 pub mod control;
+pub mod decompose;
 pub mod foam;
 pub mod geometry;
 pub mod methods;

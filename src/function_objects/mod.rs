@@ -78,10 +78,32 @@ impl FunctionObjects {
         })
     }
 
-    fn sample(&mut self, stepper: &dyn Stepper, t: f64, step: u64) -> std::io::Result<()> {
+    /// The function objects of a rank of a decomposed run other than the first: the probes'
+    /// points without files (the rank takes part in their sampling), nothing else (the
+    /// decomposed run refuses the other function objects, [`parallel_unsupported`]).
+    pub fn ghost(case: &Case) -> Self {
+        Self {
+            root: case.dir.join("postProcessing"),
+            probes: case.control.probes.iter().map(ProbeSet::ghost).collect(),
+            forces: Vec::new(),
+            heights: Vec::new(),
+            motions: Vec::new(),
+            precision: case.control.write_precision,
+        }
+    }
+
+    fn sample(
+        &mut self,
+        stepper: &dyn Stepper,
+        at: Option<&probes::PointValues>,
+        t: f64,
+        step: u64,
+    ) -> std::io::Result<()> {
         let prec = self.precision;
+        let serial = probes::stepper_values(stepper);
+        let at = at.unwrap_or(&serial);
         for p in &mut self.probes {
-            p.sample(stepper, t, step, prec)?;
+            p.sample(at, t, step, prec)?;
         }
         for h in &mut self.heights {
             h.sample(stepper, t, step, prec)?;
@@ -97,8 +119,19 @@ impl FunctionObjects {
 
     /// Samples at step `step` (rows in memory; to the files once they pass a MiB).
     pub fn record(&mut self, stepper: &dyn Stepper, t: f64, step: u64) -> Result<()> {
+        self.record_with(stepper, None, t, step)
+    }
+
+    /// [`FunctionObjects::record`] with the probes' values from `at` (a decomposed run's).
+    pub fn record_with(
+        &mut self,
+        stepper: &dyn Stepper,
+        at: Option<&probes::PointValues>,
+        t: f64,
+        step: u64,
+    ) -> Result<()> {
         // rows go to memory first: only a commit touches the disk
-        self.sample(stepper, t, step)
+        self.sample(stepper, at, t, step)
             .map_err(|e| IoError::os(&self.root, e))?;
         self.each(RecordFile::commit_if_large)
     }
@@ -124,6 +157,20 @@ impl FunctionObjects {
         }
         Ok(())
     }
+}
+
+/// The first function object a decomposed run cannot sample yet (forces, interface heights),
+/// as `(type, name)`.
+pub fn parallel_unsupported(case: &Case) -> Option<(&'static str, String)> {
+    let c = &case.control;
+    c.forces
+        .first()
+        .map(|f| ("forces", f.name.clone()))
+        .or_else(|| {
+            c.heights
+                .first()
+                .map(|h| ("interfaceHeight", h.name.clone()))
+        })
 }
 
 /// Removes the unpublished files of killed runs' function objects

@@ -13,6 +13,18 @@ use crate::solver::Stepper;
 use std::io::Write;
 use std::path::Path;
 
+/// The values `(p, U, ρ)` at points (`None` where dry): the stepper's kernel interpolation,
+/// or in a decomposed run the owning ranks' values shared with all
+/// ([`crate::parallel::distributed::Decomposed::sample_points`]).
+pub type PointValues<'a> = dyn Fn(&[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> + 'a;
+
+/// The serial run's [`PointValues`]: the stepper's interpolation at each point.
+pub fn stepper_values(
+    stepper: &dyn Stepper,
+) -> impl Fn(&[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> + '_ {
+    move |xs| xs.iter().map(|x| stepper.sample(x)).collect()
+}
+
 /// One `probes` function object: its points, its sampling interval in steps and one file per
 /// field.
 pub(super) struct ProbeSet {
@@ -46,10 +58,21 @@ impl ProbeSet {
         })
     }
 
-    /// A row per field at step `step`, when it is a sampling step.
+    /// Points without files: a rank of a decomposed run other than the first, which takes part
+    /// in the sampling ([`PointValues`]) while the first rank writes the rows.
+    pub(super) fn ghost(pr: &Probes) -> Self {
+        Self {
+            locations: pr.locations.clone(),
+            every: pr.every,
+            files: Vec::new(),
+        }
+    }
+
+    /// A row per field at step `step`, when it is a sampling step; `at` gives the values at
+    /// the points.
     pub(super) fn sample(
         &mut self,
-        stepper: &dyn Stepper,
+        at: &PointValues,
         t: f64,
         step: u64,
         prec: usize,
@@ -57,15 +80,10 @@ impl ProbeSet {
         if !step.is_multiple_of(self.every) {
             return Ok(());
         }
-        let vals: Vec<_> = self
-            .locations
-            .iter()
+        let vals: Vec<_> = at(&self.locations)
+            .into_iter()
             // a dry point (in air) reads nan, distinct from a wet point at p = 0
-            .map(|x| {
-                stepper
-                    .sample(x)
-                    .unwrap_or((Real::NAN, Vec3::repeat(Real::NAN), Real::NAN))
-            })
+            .map(|v| v.unwrap_or((Real::NAN, Vec3::repeat(Real::NAN), Real::NAN)))
             .collect();
         for (field, w) in self.files.iter_mut() {
             write!(w, "{:>16}", format_g(t, 12))?;

@@ -67,6 +67,15 @@ impl IoError {
     }
 }
 
+/// The canonical order of the particles in every output file: ascending id. `order[k]` is the
+/// index of the particle listed `k`-th. A decomposed run writes the same order
+/// ([`crate::parallel::output`]), so its files are the serial run's byte for byte.
+pub fn id_order(ids: &[u32]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..ids.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| ids[i as usize]);
+    order
+}
+
 /// The temporary name used while `path` is being written: `.name.tmp` beside it.
 pub fn temp_path(path: &Path) -> PathBuf {
     let name = path

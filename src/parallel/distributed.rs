@@ -2,10 +2,12 @@
 //! particles exchanged after every step (see the module notes of [`super`]).
 
 use super::{pack, packed_len, rcb, unpack, CellBox, Comm, HALO_LEVELS};
-use crate::math::Vec3;
+use crate::math::{Real, Vec3};
 use crate::memory::AllocError;
 use crate::neighbors::CellGrid;
 use crate::particles::ParticleSet;
+use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
+use crate::solver::boundary::Boundary;
 use crate::solver::Halo;
 use crate::solver::{try_new_stepper, Setup, SolverError, Stepper};
 
@@ -252,6 +254,97 @@ impl<'c> Decomposed<'c> {
         } else {
             max as f64 * size as f64 / total as f64
         }
+    }
+
+    /// The values `(p, U, ρ)` at the points `xs` (`None` where dry), as the serial stepper
+    /// interpolates them: each point is answered by the rank whose box holds its cell (its
+    /// window holds every particle within a support of the point) and shared with all ranks.
+    /// Collective: every rank calls it with the same points.
+    pub fn sample_points(&self, xs: &[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> {
+        let mine = self.boxes[self.comm.rank()];
+        let mut msg = Vec::new();
+        for (k, x) in xs.iter().enumerate() {
+            if !mine.contains(self.lattice.coords(x)) {
+                continue;
+            }
+            msg.extend_from_slice(&(k as u32).to_le_bytes());
+            match self.stepper.sample(x) {
+                Some((p, u, rho)) => {
+                    msg.push(1);
+                    for v in [p, u.x, u.y, u.z, rho] {
+                        msg.extend_from_slice(&v.to_le_bytes());
+                    }
+                }
+                None => msg.push(0),
+            }
+        }
+        let got = self.comm.exchange(vec![msg; self.comm.size()]);
+        let mut out = vec![None; xs.len()];
+        for b in &got {
+            let mut at = 0;
+            let real = |o: usize| Real::from_le_bytes(b[o..o + 4].try_into().expect("4 bytes"));
+            while at < b.len() {
+                let k = u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes")) as usize;
+                at += 5;
+                if b[at - 1] == 1 {
+                    let v = (
+                        real(at),
+                        Vec3::new(real(at + 4), real(at + 8), real(at + 12)),
+                        real(at + 16),
+                    );
+                    out[k] = Some(v);
+                    at += 20;
+                }
+            }
+        }
+        out
+    }
+
+    /// Every boundary sample of the case, as the serial stepper holds them (same cells, same
+    /// order): for `VTK/boundary.vtu`, which rank 0 writes once. `None` without boundary
+    /// particles.
+    pub fn whole_boundary(&self) -> Result<Option<BoundaryParticles>, AllocError> {
+        let st = self.stepper.setup();
+        let (Boundary::Particles { layers }, Some(b)) = (st.boundary, self.stepper.boundary())
+        else {
+            return Ok(None);
+        };
+        BoundaryParticles::sample_solids(
+            &st.walls.domain,
+            &st.walls.obstacles,
+            st.spacing,
+            layers,
+            st.mass,
+            b.cell_size(),
+            st.h,
+        )
+        .map(Some)
+    }
+
+    /// Particles this rank owns.
+    pub fn owned_len(&self) -> usize {
+        self.owned.iter().filter(|&&o| o).count()
+    }
+
+    /// Particles over all ranks.
+    pub fn total_particles(&self) -> u64 {
+        let mut n = [self.owned.iter().filter(|&&o| o).count() as u64];
+        self.comm.sum_u64(&mut n);
+        n[0]
+    }
+
+    /// The crossings the backstop caught over all ranks (in all, then by solid).
+    pub fn wall_crossings(&self) -> (u64, Vec<u64>) {
+        let s = self.stepper.as_ref();
+        let mut v = vec![s.wall_crossings()];
+        v.extend_from_slice(s.wall_crossings_by_solid());
+        self.comm.sum_u64(&mut v);
+        (v[0], v[1..].to_vec())
+    }
+
+    /// The transport.
+    pub fn comm(&self) -> &'c dyn Comm {
+        self.comm
     }
 
     /// The particles this rank owns (in the stepper's canonical order).

@@ -22,18 +22,21 @@
 //! for bit; the maxima are exact in any order. The test `tests/parallel_decomposition.rs` steps
 //! the serial and the decomposed systems side by side and compares every owned particle.
 //!
-//! **What is done and what is not (stage 1).** The decomposition, the exchange, the migration,
-//! the rebalancing and the bit-identical step of both solvers over a [`Comm`] (DFSPH's solves
+//! **What is done and what is not.** The decomposition, the exchange, the migration, the
+//! rebalancing and the bit-identical step of both solvers over a [`Comm`] (DFSPH's solves
 //! exchange the halo's velocities after every sweep through [`crate::solver::Halo`]), with
 //! in-process ranks for the tests ([`thread_comm`]) and Open MPI under the cargo feature `mpi`
-//! ([`mpi_comm`]). The halo is recomputed, not exchanged pass by pass, which costs redundant
-//! work on the halo (docs/parallel.md). `sph-solve -parallel`, the collective output, restarts,
-//! moving and floating solids and the function objects come next; the window's own loads,
-//! crossing counts and solver percentiles are per rank and not reduced.
+//! ([`mpi_comm`]); the time loop of `sph-solve -parallel` (`app::run_solve_decomposed`) and
+//! its output, every file written by all ranks together as the serial run writes it
+//! ([`output`]). The halo is recomputed, not exchanged pass by pass, which costs redundant
+//! work on the halo (docs/parallel.md). Not decomposed yet: reading the start state per rank
+//! (each rank reads it whole), moving and floating solids, the `forces` and `interfaceHeight`
+//! function objects, `writeCompression`.
 
 pub mod distributed;
 #[cfg(feature = "mpi")]
 pub mod mpi_comm;
+pub mod output;
 pub mod rcb;
 pub mod thread_comm;
 

@@ -29,8 +29,8 @@ mod write;
 
 pub use read::{read_label_field, read_positions, read_scalar_field, read_vector_field};
 pub use write::{
-    write_box_mesh, write_field, write_positions, write_uniform_dict, write_uniform_sph,
-    write_uniform_time, FieldValue,
+    write_box_mesh, write_field, write_field_data, write_positions, write_uniform_dict,
+    write_uniform_sph, write_uniform_time, FieldData, FieldValue, Order, FIELD_TAIL,
 };
 
 use crate::io::IoError;

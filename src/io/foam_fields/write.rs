@@ -102,6 +102,125 @@ fn write_field_file(
     })
 }
 
+/// The order a field file lists the particles in: `None` as they lie in memory, `Some(order)`
+/// the particles `order[0], order[1], …` (the canonical id order of a time folder,
+/// [`crate::io::id_order`]).
+pub type Order<'a> = Option<&'a [u32]>;
+
+/// The `k`-th index of `order` over `n` values.
+#[inline]
+fn at(order: Order, k: usize) -> usize {
+    order.map_or(k, |o| o[k] as usize)
+}
+
+/// What one field file holds: `positions` (the classic Cloud format, every particle in cell 0)
+/// or a field of one element type.
+#[derive(Clone, Copy)]
+pub enum FieldData<'a> {
+    /// `positions`.
+    Positions(&'a [Vec3]),
+    /// A `vectorField`.
+    Vectors(&'a [Vec3]),
+    /// A `scalarField`.
+    Scalars(&'a [Real]),
+    /// A `labelField`.
+    Labels(&'a [u32]),
+}
+
+impl FieldData<'_> {
+    /// Values in the file.
+    pub fn len(&self) -> usize {
+        match self {
+            FieldData::Positions(v) | FieldData::Vectors(v) => v.len(),
+            FieldData::Scalars(v) => v.len(),
+            FieldData::Labels(v) => v.len(),
+        }
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The file's header and the list's opening (`N\n(\n` ascii, `N\n(` binary) for a list
+    /// of `n` values in all; the bytes a file begins with, before its values.
+    pub fn head(&self, format: WriteFormat, location: &str, object: &str, n: u64) -> Vec<u8> {
+        let mut w = Vec::new();
+        let (format, class) = match self {
+            FieldData::Positions(_) => (WriteFormat::Ascii, "Cloud<passiveParticle>"),
+            FieldData::Vectors(_) => (format, Vec3::CLASS),
+            FieldData::Scalars(_) => (format, Real::CLASS),
+            FieldData::Labels(_) => (format, u32::CLASS),
+        };
+        // writes into a Vec cannot fail
+        let _ = header(&mut w, format, class, location, object);
+        let _ = match format {
+            WriteFormat::Ascii => writeln!(w, "{n}\n("),
+            WriteFormat::Binary => write!(w, "{n}\n("),
+        };
+        w
+    }
+
+    /// Writes values `range` (in `order`) as the file lists them.
+    pub fn write_values(
+        &self,
+        w: &mut impl Write,
+        format: WriteFormat,
+        order: Order,
+        range: std::ops::Range<usize>,
+    ) -> io::Result<()> {
+        fn each<T: FieldValue>(
+            w: &mut impl Write,
+            format: WriteFormat,
+            data: &[T],
+            order: Order,
+            range: std::ops::Range<usize>,
+        ) -> io::Result<()> {
+            for k in range {
+                let v = data[at(order, k)];
+                match format {
+                    WriteFormat::Ascii => v.write_ascii(w)?,
+                    WriteFormat::Binary => v.write_binary(w)?,
+                }
+            }
+            Ok(())
+        }
+        match *self {
+            FieldData::Positions(x) => {
+                for k in range {
+                    let p = x[at(order, k)];
+                    writeln!(w, "({} {} {}) 0", p.x, p.y, p.z)?;
+                }
+                Ok(())
+            }
+            FieldData::Vectors(v) => each(w, format, v, order, range),
+            FieldData::Scalars(v) => each(w, format, v, order, range),
+            FieldData::Labels(v) => each(w, format, v, order, range),
+        }
+    }
+}
+
+/// The bytes a field file ends with, after its values.
+pub const FIELD_TAIL: &[u8] = b")\n\n";
+
+/// Writes a field file of `data` in `order`: `positions` in the classic Cloud format (always
+/// ascii), a `vectorField`, `scalarField` or `labelField` in `format` (ascii `N ( v … )` or
+/// binary `N(<raw bytes>)`). Gzip-compressed under `NAME.gz` when `compressed`.
+pub fn write_field_data(
+    path: &Path,
+    (location, object): (&str, &str),
+    (format, compressed): (WriteFormat, bool),
+    data: FieldData,
+    order: Order,
+) -> Result<(), IoError> {
+    write_field_file(path, compressed, |w| {
+        let n = data.len();
+        w.write_all(&data.head(format, location, object, n as u64))?;
+        data.write_values(w, format, order, 0..n)?;
+        w.write_all(FIELD_TAIL)
+    })
+}
+
 /// Writes `positions` in the classic Cloud format, every particle in cell 0.
 pub fn write_positions(
     path: &Path,
@@ -109,20 +228,13 @@ pub fn write_positions(
     compressed: bool,
     x: &[Vec3],
 ) -> Result<(), IoError> {
-    write_field_file(path, compressed, |w| {
-        header(
-            w,
-            WriteFormat::Ascii,
-            "Cloud<passiveParticle>",
-            location,
-            "positions",
-        )?;
-        writeln!(w, "{}\n(", x.len())?;
-        for p in x {
-            writeln!(w, "({} {} {}) 0", p.x, p.y, p.z)?;
-        }
-        writeln!(w, ")\n")
-    })
+    write_field_data(
+        path,
+        (location, "positions"),
+        (WriteFormat::Ascii, compressed),
+        FieldData::Positions(x),
+        None,
+    )
 }
 
 /// An element type of an OpenFOAM field file.
@@ -133,10 +245,15 @@ pub trait FieldValue: Copy {
     fn write_ascii(&self, w: &mut impl Write) -> io::Result<()>;
     /// Binary form: doubles for floats, 32-bit labels.
     fn write_binary(&self, w: &mut impl Write) -> io::Result<()>;
+    /// A field file of these values.
+    fn field_data(data: &[Self]) -> FieldData<'_>;
 }
 
 impl FieldValue for Vec3 {
     const CLASS: &'static str = "vectorField";
+    fn field_data(data: &[Self]) -> FieldData<'_> {
+        FieldData::Vectors(data)
+    }
     fn write_ascii(&self, w: &mut impl Write) -> io::Result<()> {
         writeln!(w, "({} {} {})", self.x, self.y, self.z)
     }
@@ -150,6 +267,9 @@ impl FieldValue for Vec3 {
 
 impl FieldValue for Real {
     const CLASS: &'static str = "scalarField";
+    fn field_data(data: &[Self]) -> FieldData<'_> {
+        FieldData::Scalars(data)
+    }
     fn write_ascii(&self, w: &mut impl Write) -> io::Result<()> {
         writeln!(w, "{self}")
     }
@@ -160,6 +280,9 @@ impl FieldValue for Real {
 
 impl FieldValue for u32 {
     const CLASS: &'static str = "labelField";
+    fn field_data(data: &[Self]) -> FieldData<'_> {
+        FieldData::Labels(data)
+    }
     fn write_ascii(&self, w: &mut impl Write) -> io::Result<()> {
         writeln!(w, "{self}")
     }
@@ -168,9 +291,7 @@ impl FieldValue for u32 {
     }
 }
 
-/// Writes a field file (`vectorField`, `scalarField` or `labelField` by element type) in
-/// `format`: ascii `N ( v … )` or binary `N(<raw bytes>)`.
-/// Gzip-compressed under `NAME.gz` when `compressed`.
+/// Writes a field file of `data` in its natural order ([`write_field_data`]).
 pub fn write_field<T: FieldValue>(
     path: &Path,
     location: &str,
@@ -179,24 +300,8 @@ pub fn write_field<T: FieldValue>(
     compressed: bool,
     data: &[T],
 ) -> Result<(), IoError> {
-    write_field_file(path, compressed, |w| {
-        header(w, format, T::CLASS, location, object)?;
-        match format {
-            WriteFormat::Ascii => {
-                writeln!(w, "{}\n(", data.len())?;
-                for v in data {
-                    v.write_ascii(w)?;
-                }
-            }
-            WriteFormat::Binary => {
-                write!(w, "{}\n(", data.len())?;
-                for v in data {
-                    v.write_binary(w)?;
-                }
-            }
-        }
-        writeln!(w, ")\n")
-    })
+    let fd = T::field_data(data);
+    write_field_data(path, (location, object), (format, compressed), fd, None)
 }
 
 /// Writes `<time>/uniform/time` as OpenFOAM does (value, name, index, deltaT, deltaT0).

@@ -16,7 +16,10 @@ mod writer;
 
 pub use series::{rebuild_series, Rebuilt};
 pub use state::{check_state_fits, read_state, read_uniform_sph, UniformSph};
-pub use writer::{write_particle_frame, FolderFormat, Snapshot, TimeFolderWriter, Written};
+pub use writer::{
+    cloud_fields, frame_point_arrays, sync_folder, write_particle_frame, write_uniform,
+    FolderFormat, Snapshot, TimeFolderWriter, WriteTarget, Written,
+};
 
 use super::foam_fields as ff;
 use super::IoError;

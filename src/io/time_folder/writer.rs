@@ -4,27 +4,48 @@ use super::{ff, folder_time, time_folders};
 use crate::case::time_name::{same_time, time_name};
 use crate::error::{Error, Result};
 use crate::io::series::Series;
-use crate::io::vtk::{write_particles_vtu, PointArray};
+use crate::io::vtk::{write_particles_vtu_in, PointArray};
 use crate::io::IoError;
 use crate::math::Real;
 use crate::particles::ParticleSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// The VTU frame of a particle state. The point data carry the time folders' field names, so
-/// a ParaView user of OpenFOAM finds `U` and `p` in both.
+/// The field files of a cloud in a time folder, `(object name, data)`, in the order they are
+/// written; an implicit solver's stiffnesses `kappa`, `kappaV` when `implicit` (a rank of a
+/// decomposed run may hold no particle, so the set's own arrays cannot say).
+pub fn cloud_fields(ps: &ParticleSet, implicit: bool) -> Vec<(&'static str, ff::FieldData<'_>)> {
+    use ff::FieldData::*;
+    let mut out = vec![
+        ("positions", Positions(&ps.x)),
+        ("U", Vectors(&ps.v)),
+        ("rho", Scalars(&ps.rho)),
+        ("p", Scalars(&ps.p)),
+        ("origId", Labels(&ps.id)),
+    ];
+    if implicit {
+        out.push(("kappa", Scalars(&ps.kappa)));
+        out.push(("kappaV", Scalars(&ps.kappa_v)));
+    }
+    out
+}
+
+/// The point arrays of a particle frame. They carry the time folders' field names, so a
+/// ParaView user of OpenFOAM finds `U` and `p` in both.
+pub fn frame_point_arrays(ps: &ParticleSet) -> [PointArray<'_>; 4] {
+    [
+        PointArray::Vector("U", &ps.v),
+        PointArray::Scalar("rho", &ps.rho),
+        PointArray::Scalar("p", &ps.p),
+        PointArray::Ids("origId", &ps.id),
+    ]
+}
+
+/// The VTU frame of a particle state, the particles in id order (as in the time folders).
 pub fn write_particle_frame(path: &Path, ps: &ParticleSet) -> Result<()> {
-    // streamed from the particle arrays: a frame needs no copy of itself
-    write_particles_vtu(
-        path,
-        &ps.x,
-        &[
-            PointArray::Vector("U", &ps.v),
-            PointArray::Scalar("rho", &ps.rho),
-            PointArray::Scalar("p", &ps.p),
-            PointArray::Ids("origId", &ps.id),
-        ],
-    )?;
+    // streamed from the particle arrays through the order: a frame needs no copy of itself
+    let order = crate::io::id_order(&ps.id);
+    write_particles_vtu_in(path, &ps.x, &frame_point_arrays(ps), Some(&order))?;
     Ok(())
 }
 
@@ -68,6 +89,20 @@ pub struct Written {
     /// Set when `timePrecision` had to be raised to give the folder a name of its own: the
     /// line that says so.
     pub notice: Option<String>,
+}
+
+/// Where one write goes ([`TimeFolderWriter::begin`]).
+#[derive(Debug, Clone)]
+pub struct WriteTarget {
+    /// The time folder's name.
+    pub name: String,
+    /// The line about a raised `timePrecision`, if any.
+    pub notice: Option<String>,
+    /// The temporary folder written first.
+    pub tmp: PathBuf,
+    /// The frame's path and its name in the series.
+    pub frame: PathBuf,
+    frame_file: String,
 }
 
 /// Writes the time folders of a run and the frames of its particle series
@@ -140,13 +175,33 @@ impl TimeFolderWriter {
     /// the VTU frame. `fmt` is the run control in force (controlDict may be re-read during the
     /// run).
     pub fn write(&mut self, snap: &Snapshot, fmt: FolderFormat) -> Result<Written> {
-        let t = snap.time;
+        let target = self.begin(snap.time)?;
+        write_folder(&target.tmp, &target.name, &self.cloud, snap, fmt)?;
+        self.publish(&target)?;
+        write_particle_frame(&target.frame, snap.particles)?;
+        self.finish(target, snap.time, fmt)
+    }
+
+    /// The first stage of a write of time `t`: the folder's name, its temporary name (an old
+    /// temporary removed) and the frame's file.
+    pub fn begin(&mut self, t: f64) -> Result<WriteTarget> {
         let (name, notice) = self.name_for(t)?;
         let tmp = self.dir.join(format!(".{name}.tmp"));
         let _ = fs::remove_dir_all(&tmp);
-        write_folder(&tmp, &name, &self.cloud, snap, fmt)?;
-        let dir = &self.dir;
-        let fin = dir.join(&name);
+        let index = self.series.frames.iter().filter(|f| f.time < t).count();
+        Ok(WriteTarget {
+            frame: self.series.frame_path(index),
+            frame_file: self.series.frame_name(index),
+            name,
+            notice,
+            tmp,
+        })
+    }
+
+    /// Renames the written temporary folder into place.
+    pub fn publish(&mut self, target: &WriteTarget) -> Result<()> {
+        let (dir, name, tmp) = (&self.dir, &target.name, &target.tmp);
+        let fin = dir.join(name);
         // the same time written again (a re-run): the old folder stays whole until the new
         // one is in place; a kill between the two renames leaves `.name.old`, which the next
         // start puts back (recover_interrupted_writes)
@@ -155,21 +210,26 @@ impl TimeFolderWriter {
             let _ = fs::remove_dir_all(old);
             crate::io::rename(&fin, old).map_err(|e| IoError::os(&fin, e))?;
         }
-        crate::io::rename(&tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
+        crate::io::rename(tmp, &fin).map_err(|e| IoError::os(&fin, e))?;
         crate::io::sync_dir(dir)?;
         if let Some(old) = &old {
             let _ = fs::remove_dir_all(old);
         }
-        // VTU frame and the two series indices; a kill before the index is rewritten leaves
-        // a folder without its frame, which the next start rebuilds (rebuild_series)
-        let index = self.series.frames.iter().filter(|f| f.time < t).count();
-        let file = self.series.frame_name(index);
-        write_particle_frame(&self.series.frame_path(index), snap.particles)?;
-        self.series.push(file, t)?;
+        Ok(())
+    }
+
+    /// The last stage, once the frame is written: the two series indices (a kill before they
+    /// are rewritten leaves a folder without its frame, which the next start rebuilds,
+    /// `rebuild_series`) and `purgeWrite`.
+    pub fn finish(&mut self, target: WriteTarget, t: f64, fmt: FolderFormat) -> Result<Written> {
+        self.series.push(target.frame_file, t)?;
         self.purge(fmt.purge_write)?;
-        self.last_name = Some(name.clone());
-        self.written.push(name.clone());
-        Ok(Written { name, notice })
+        self.last_name = Some(target.name.clone());
+        self.written.push(target.name.clone());
+        Ok(Written {
+            name: target.name,
+            notice: target.notice,
+        })
     }
 
     /// `purgeWrite N`: keep the N newest time folders (never the first one of the case).
@@ -198,7 +258,8 @@ impl TimeFolderWriter {
 }
 
 /// The fields, `uniform/time` and `uniform/sph` of time folder `name`, written into `tmp`
-/// and flushed to the disk, ready to be renamed into place.
+/// and flushed to the disk, ready to be renamed into place. The particles are listed in id
+/// order.
 fn write_folder(
     tmp: &Path,
     name: &str,
@@ -206,19 +267,26 @@ fn write_folder(
     snap: &Snapshot,
     fmt: FolderFormat,
 ) -> Result<()> {
-    let (format, gz) = (fmt.format, fmt.compressed);
     let ps = snap.particles;
     let lag = tmp.join("lagrangian").join(cloud);
     let loc = format!("{name}/lagrangian/{cloud}");
-    ff::write_positions(&lag.join("positions"), &loc, gz, &ps.x)?;
-    ff::write_field(&lag.join("U"), &loc, "U", format, gz, &ps.v)?;
-    ff::write_field(&lag.join("rho"), &loc, "rho", format, gz, &ps.rho)?;
-    ff::write_field(&lag.join("p"), &loc, "p", format, gz, &ps.p)?;
-    ff::write_field(&lag.join("origId"), &loc, "origId", format, gz, &ps.id)?;
-    if !ps.kappa.is_empty() {
-        ff::write_field(&lag.join("kappa"), &loc, "kappa", format, gz, &ps.kappa)?;
-        ff::write_field(&lag.join("kappaV"), &loc, "kappaV", format, gz, &ps.kappa_v)?;
+    let order = crate::io::id_order(&ps.id);
+    for (object, data) in cloud_fields(ps, !ps.kappa.is_empty()) {
+        ff::write_field_data(
+            &lag.join(object),
+            (&loc, object),
+            (fmt.format, fmt.compressed),
+            data,
+            Some(&order),
+        )?;
     }
+    write_uniform(tmp, name, snap)?;
+    sync_folder(tmp)
+}
+
+/// `uniform/time`, `uniform/sph` and the further `uniform/` dictionaries of `snap` in the
+/// temporary folder `tmp` of time folder `name`.
+pub fn write_uniform(tmp: &Path, name: &str, snap: &Snapshot) -> Result<()> {
     let uniform = format!("{name}/uniform");
     ff::write_uniform_time(
         &tmp.join("uniform/time"),
@@ -232,8 +300,12 @@ fn write_folder(
     for (object, body) in snap.uniform {
         ff::write_uniform_dict(&tmp.join("uniform").join(object), &uniform, object, body)?;
     }
-    // the files are on the disk (write_atomic); their folders' entries must be too before
-    // the rename publishes the folder
+    Ok(())
+}
+
+/// Flushes the temporary folder's entries: the files are on the disk (write_atomic); their
+/// folders' entries must be too before the rename publishes the folder.
+pub fn sync_folder(tmp: &Path) -> Result<()> {
     for d in [
         tmp.join("lagrangian"),
         tmp.join("uniform"),

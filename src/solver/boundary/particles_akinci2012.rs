@@ -112,6 +112,11 @@ impl BoundaryParticles {
         Ok(b)
     }
 
+    /// The edge of the cells the samples are sorted in (their order follows it).
+    pub fn cell_size(&self) -> Real {
+        self.grid.cell_size()
+    }
+
     /// Counts at least `n` solids (the domain walls and the obstacles, sampled or not).
     pub fn ensure_solids(&mut self, n: usize) {
         self.n_solids = self.n_solids.max(n);

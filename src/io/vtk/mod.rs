@@ -18,6 +18,10 @@
 //!
 //! An empty dataset is written as a valid empty file (no arrays).
 
+mod collective;
+
+pub use collective::{write_particles_vtu_collective, COLLECTIVE_ALIGN};
+
 use super::{write_atomic_with, IoError};
 use crate::math::Vec3;
 use flate2::{Compress, Compression, FlushCompress, Status};
@@ -54,6 +58,12 @@ pub enum PointArray<'a> {
 enum Source<'a> {
     /// Bytes as they lie in memory (native byte order).
     Bytes(&'a [u8]),
+    /// Elements of `size` bytes taken in `order` (element `k` is `order[k]` of `data`).
+    Gather {
+        data: &'a [u8],
+        size: usize,
+        order: &'a [u32],
+    },
     /// `UInt64` values `first + step · k`.
     Ramp { first: u64, step: u64 },
     /// `UInt8` values, all `v`.
@@ -100,6 +110,23 @@ impl<'a> Array<'a> {
             src: Source::Ramp { first, step },
         }
     }
+    /// The array `a`, its elements listed in `order` when given.
+    fn of_point_in(a: &PointArray<'a>, order: Option<&'a [u32]>) -> Self {
+        Self::of_point(a).ordered(order)
+    }
+    /// The same array with its elements in `order` (a no-op for generated sources).
+    fn ordered(self, order: Option<&'a [u32]>) -> Self {
+        match (self.src, order) {
+            (Source::Bytes(data), Some(order)) if !order.is_empty() => {
+                let size = data.len() / order.len();
+                Self {
+                    src: Source::Gather { data, size, order },
+                    ..self
+                }
+            }
+            _ => self,
+        }
+    }
     fn of_point(a: &PointArray<'a>) -> Self {
         match *a {
             PointArray::Scalar(n, v) => Self::f32s(n, v),
@@ -128,6 +155,17 @@ impl Source<'_> {
         scratch.clear();
         match *self {
             Source::Bytes(b) => return &b[range],
+            Source::Gather { data, size, order } => {
+                // a block may begin or end inside an element (a vector of 12 bytes)
+                let mut at = range.start;
+                while at < range.end {
+                    let (k, off) = (at / size, at % size);
+                    let take = (size - off).min(range.end - at);
+                    let e = order[k] as usize * size;
+                    scratch.extend_from_slice(&data[e + off..e + off + take]);
+                    at += take;
+                }
+            }
             Source::Ramp { first, step } => {
                 for k in range.start / 8..range.end / 8 {
                     scratch.extend_from_slice(&(first + step * k as u64).to_ne_bytes());
@@ -186,20 +224,24 @@ fn compress_block(a: &Array, k: usize) -> io::Result<Vec<u8>> {
     })
 }
 
-/// Writes one `DataArray` element with its compressed, base64-encoded data.
-fn write_array(w: &mut BufWriter<File>, a: &Array) -> io::Result<()> {
-    use base64::engine::general_purpose::STANDARD;
-    use base64::Engine;
+/// A `DataArray`'s opening tag.
+fn array_open(a: &Array) -> String {
     let comps = if a.components > 1 {
         format!(" NumberOfComponents=\"{}\"", a.components)
     } else {
         String::new()
     };
-    write!(
-        w,
+    format!(
         "        <DataArray type=\"{}\" Name=\"{}\"{comps} format=\"binary\">",
         a.ty, a.name
-    )?;
+    )
+}
+
+/// Writes one `DataArray` element with its compressed, base64-encoded data.
+fn write_array(w: &mut BufWriter<File>, a: &Array) -> io::Result<()> {
+    use base64::engine::general_purpose::STANDARD;
+    use base64::Engine;
+    w.write_all(array_open(a).as_bytes())?;
     let blocks = a.bytes.div_ceil(BLOCK);
     let header_bytes = 8 * (3 + blocks);
     let header_chars = header_bytes.div_ceil(3) * 4;
@@ -262,7 +304,20 @@ fn file_open(kind: &str) -> String {
 
 /// Writes the `PointData` element: the first scalar array is the active scalars, the normals
 /// the active normals.
-fn write_point_data(w: &mut BufWriter<File>, arrays: &[PointArray]) -> io::Result<()> {
+fn write_point_data(
+    w: &mut BufWriter<File>,
+    arrays: &[PointArray],
+    order: Option<&[u32]>,
+) -> io::Result<()> {
+    w.write_all(point_data_open(arrays).as_bytes())?;
+    for a in arrays {
+        write_array(w, &Array::of_point_in(a, order))?;
+    }
+    writeln!(w, "      </PointData>")
+}
+
+/// The `PointData` element's opening tag (the active scalars and normals named).
+fn point_data_open(arrays: &[PointArray]) -> String {
     let scalars = arrays.iter().find_map(|a| match a {
         PointArray::Scalar(n, _) | PointArray::Ids(n, _) | PointArray::Labels(n, _) => Some(n),
         _ => None,
@@ -271,51 +326,83 @@ fn write_point_data(w: &mut BufWriter<File>, arrays: &[PointArray]) -> io::Resul
         PointArray::Normals(n, _) => Some(n),
         _ => None,
     });
-    write!(w, "      <PointData")?;
+    let mut out = String::from("      <PointData");
     if let Some(s) = scalars {
-        write!(w, " Scalars=\"{s}\"")?;
+        out += &format!(" Scalars=\"{s}\"");
     }
     if let Some(n) = normals {
-        write!(w, " Normals=\"{n}\"")?;
+        out += &format!(" Normals=\"{n}\"");
     }
-    writeln!(w, ">")?;
-    for a in arrays {
-        write_array(w, &Array::of_point(a))?;
-    }
-    writeln!(w, "      </PointData>")
+    out + ">\n"
 }
 
 /// Writes particles `x` with point data as a `.vtu` with one vertex cell per point.
 pub fn write_particles_vtu(path: &Path, x: &[Vec3], arrays: &[PointArray]) -> Result<(), IoError> {
+    write_particles_vtu_in(path, x, arrays, None)
+}
+
+/// The arrays of a particle frame after the point data: the points, then the vertex cells
+/// (connectivity, offsets, types) of the points `x`, the frame's points from `first` on;
+/// `order` lists the points' indices in `x` ([`crate::io::id_order`]).
+fn frame_arrays<'a>(x: &'a [Vec3], order: Option<&'a [u32]>, first: u64) -> [Array<'a>; 4] {
+    let local = x.len();
+    let types = Array {
+        name: "types",
+        ty: "UInt8",
+        components: 1,
+        bytes: local,
+        // VTK_VERTEX
+        src: Source::Fill(1),
+    };
+    [
+        Array::vectors("Points", x).ordered(order),
+        Array::ramp("connectivity", local, first, 1),
+        Array::ramp("offsets", local, first + 1, 1),
+        types,
+    ]
+}
+
+/// The text between a frame's arrays: before the point data, after it (the points' opening),
+/// after the points (the cells' opening) and after the cells.
+fn frame_texts(n: usize, arrays: &[PointArray]) -> [String; 4] {
+    [
+        format!(
+            "{}    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n{}",
+            file_open("UnstructuredGrid"),
+            point_data_open(arrays)
+        ),
+        "      </PointData>\n      <Points>\n".into(),
+        "      </Points>\n      <Cells>\n".into(),
+        "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n".into(),
+    ]
+}
+
+/// [`write_particles_vtu`] with the points listed in `order` (indices into `x` and the
+/// arrays), the order of the time folders.
+pub fn write_particles_vtu_in(
+    path: &Path,
+    x: &[Vec3],
+    arrays: &[PointArray],
+    order: Option<&[u32]>,
+) -> Result<(), IoError> {
     if x.is_empty() {
         return write_empty(path, "UnstructuredGrid");
     }
     let n = x.len();
+    let texts = frame_texts(n, arrays);
     write_atomic_with(path, |w| {
-        w.write_all(file_open("UnstructuredGrid").as_bytes())?;
-        writeln!(
-            w,
-            "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
-        )?;
-        write_point_data(w, arrays)?;
-        writeln!(w, "      <Points>")?;
-        write_array(w, &Array::vectors("Points", x))?;
-        writeln!(w, "      </Points>\n      <Cells>")?;
-        write_array(w, &Array::ramp("connectivity", n, 0, 1))?;
-        write_array(w, &Array::ramp("offsets", n, 1, 1))?;
-        let types = Array {
-            name: "types",
-            ty: "UInt8",
-            components: 1,
-            bytes: n,
-            // VTK_VERTEX
-            src: Source::Fill(1),
-        };
-        write_array(w, &types)?;
-        writeln!(
-            w,
-            "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>"
-        )
+        w.write_all(texts[0].as_bytes())?;
+        for a in arrays {
+            write_array(w, &Array::of_point_in(a, order))?;
+        }
+        let [points, connectivity, offsets, types] = frame_arrays(x, order, 0);
+        w.write_all(texts[1].as_bytes())?;
+        write_array(w, &points)?;
+        w.write_all(texts[2].as_bytes())?;
+        for a in [connectivity, offsets, types] {
+            write_array(w, &a)?;
+        }
+        w.write_all(texts[3].as_bytes())
     })
 }
 
@@ -336,7 +423,7 @@ pub fn write_mesh_vtp(
             w,
             "    <Piece NumberOfPoints=\"{nv}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{nt}\">"
         )?;
-        write_point_data(w, arrays)?;
+        write_point_data(w, arrays, None)?;
         writeln!(w, "      <Points>")?;
         write_array(w, &Array::vectors("Points", vertices))?;
         writeln!(w, "      </Points>\n      <Polys>")?;

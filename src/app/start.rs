@@ -1,0 +1,181 @@
+//! Where a run starts: the case tidied after a kill, the state of a time folder or a fresh
+//! seeding, and the time folder writer that continues the case's series.
+
+use super::progress::Progress;
+use crate::case::control::StartFrom;
+use crate::case::time_name::{folder_is, time_name};
+use crate::case::Case;
+use crate::error::{Error, Result};
+use crate::function_objects as fo;
+use crate::io::series::Series;
+use crate::io::time_folder::{self as tf, TimeFolderWriter};
+use crate::memory::{set_stage, Stage};
+use crate::particles::ParticleSet;
+use crate::solver::Setup;
+
+/// Where the particles' velocities of a run's first step came from, for [`Run::step_cause`].
+pub(super) fn speed_origin(case: &Case, restarted: bool, folder: &str) -> String {
+    if restarted {
+        return format!("the velocities read from time folder {folder} (lagrangian/*/U)");
+    }
+    let fastest = case
+        .geometry
+        .fluid
+        .iter()
+        .max_by(|a, b| a.velocity.norm().total_cmp(&b.velocity.norm()));
+    // single precision's shortest digits, in exponent form when long (`1e20`)
+    let show = |v: f32| {
+        if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            format!("{v:e}")
+        } else {
+            format!("{v}")
+        }
+    };
+    match fastest {
+        Some(b) if b.velocity.norm() > 0.0 => format!(
+            "fluid block '{}' starts at velocity ({} {} {}) m/s in system/geometryDict",
+            b.name,
+            show(b.velocity.x),
+            show(b.velocity.y),
+            show(b.velocity.z)
+        ),
+        _ => "the fluid blocks start at rest".into(),
+    }
+}
+
+/// Where a run starts: a time folder (restart) or a fresh seeding.
+pub(super) struct Start {
+    pub(super) particles: ParticleSet,
+    pub(super) time: f64,
+    pub(super) step: u64,
+    pub(super) restarted: bool,
+    /// The start folder's name (the start time's name when seeding).
+    pub(super) name: String,
+    /// The complete time folders of the case at the start.
+    pub(super) folders: Vec<(f64, String)>,
+}
+
+/// Puts back what a kill between two renames left, reports the case's warnings and removes
+/// the function objects' unpublished files: once per case (rank 0 of a decomposed run).
+pub(super) fn tidy(case: &Case, progress: &Progress) -> Result<()> {
+    for name in tf::recover_interrupted_writes(&case.dir)? {
+        progress.line(&format!(
+            "Restored time folder {name} (an earlier run stopped while replacing it)"
+        ));
+    }
+    for w in &case.warnings {
+        eprintln!("sph-solve: warning: {w}");
+    }
+    fo::remove_temporaries(case);
+    Ok(())
+}
+
+/// Reads the start state: the time folder `startFrom` names, or a fresh seeding when there is
+/// none.
+pub(super) fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start> {
+    let c = &case.control;
+    let cloud = &case.sph.cloud;
+    // what a kill between two renames left is put back first
+
+    let folders = tf::time_folders(&case.dir, cloud)?;
+    let start_folder = match c.start_from {
+        StartFrom::LatestTime => folders.last().cloned(),
+        StartFrom::FirstTime => folders.first().cloned(),
+        StartFrom::StartTime => folders
+            .iter()
+            .find(|(t, name)| folder_is(name, *t, c.start_time))
+            .cloned(),
+    };
+    if let Some((_, name)) = start_folder {
+        let folder = case.dir.join(&name);
+        set_stage(Stage::ReadingFields, 0);
+        let (particles, time, step) = tf::read_state(&folder, cloud)?;
+        tf::check_state_fits(&folder, setup.spacing, setup.mass)?;
+        progress.line(&format!(
+            "Resuming from time folder {name} (t = {time} s, step {step}, {} particles)",
+            particles.len()
+        ));
+        return Ok(Start {
+            particles,
+            time,
+            step,
+            restarted: true,
+            name,
+            folders,
+        });
+    }
+    set_stage(Stage::Seeding, 0);
+    let (particles, dropped) = case.try_initial_particles(setup)?;
+    if particles.is_empty() {
+        return Err(Error::Setup(format!(
+            "{}: seeding at particleSpacing {} m produced no particle: check the fluid blocks of system/geometryDict",
+            case.dir.display(),
+            setup.spacing
+        )));
+    }
+    progress.line(&format!(
+        "Seeded {} particles at spacing {} m (mass {:.4e} kg)",
+        particles.len(),
+        setup.spacing,
+        setup.mass
+    ));
+    for line in dropped_lines(case, &dropped) {
+        progress.line(&line);
+    }
+    Ok(Start {
+        particles,
+        time: c.start_time,
+        step: 0,
+        restarted: false,
+        name: time_name(c.start_time, c.time_precision),
+        folders,
+    })
+}
+
+/// One line per fluid block with lattice points that an obstacle holds (not seeded): the
+/// water that a block overlapping an obstacle does not get.
+fn dropped_lines(case: &Case, dropped: &[usize]) -> Vec<String> {
+    let blocks = &case.geometry.fluid;
+    blocks
+        .iter()
+        .zip(dropped)
+        .filter(|(_, &n)| n > 0)
+        .map(|(b, n)| {
+            format!(
+                "  fluid block '{}': {n} lattice points lie in an obstacle and were not seeded",
+                b.name
+            )
+        })
+        .collect()
+}
+
+/// The time folder writer of a run from `start`, with the particle series made whole at a
+/// restart.
+pub(super) fn folder_writer(
+    case: &Case,
+    start: &Start,
+    progress: &Progress,
+) -> Result<TimeFolderWriter> {
+    let c = &case.control;
+    let series = if start.restarted {
+        let rebuilt = tf::rebuild_series(&case.dir, &case.sph.cloud, &start.folders, start.time)?;
+        if let Some(line) = rebuilt.notice() {
+            progress.line(&line);
+        }
+        rebuilt.series
+    } else {
+        Series::new(&case.dir.join("VTK"), "particles", "vtu")
+    };
+    let first_folder = start
+        .folders
+        .first()
+        .map(|f| f.1.clone())
+        .unwrap_or_else(|| start.name.clone());
+    Ok(TimeFolderWriter::new(
+        &case.dir,
+        &case.sph.cloud,
+        series,
+        c.time_precision,
+        Some(first_folder),
+    ))
+}

@@ -1,0 +1,85 @@
+//! The run summary `sph-solve` prints at the end, and the benchmark reads.
+
+use crate::solver::pressure_solver::SolverStats;
+
+/// What a run did, for the log and the benchmark.
+#[derive(Debug, Clone)]
+pub struct SolveSummary {
+    /// Fluid particles simulated (boundary particles not counted).
+    pub particles: usize,
+    /// Steps taken in this run.
+    pub steps: u64,
+    /// First and last simulated time \[s\].
+    pub start_time: f64,
+    /// Last simulated time \[s\].
+    pub end_time: f64,
+    /// Mean step \[s\].
+    pub mean_dt: f64,
+    /// Wall-clock seconds of the time loop.
+    pub wall_seconds: f64,
+    /// Particle-steps per wall-clock second.
+    pub particle_steps_per_second: f64,
+    /// Names of the time folders written.
+    pub written: Vec<String>,
+    /// Bytes of solver state per particle.
+    pub bytes_per_particle: f64,
+    /// `true` when the run resumed from a time folder.
+    pub restarted: bool,
+    /// Times a particle had crossed a solid's surface and was put back (boundary particles).
+    pub wall_crossings: u64,
+    /// The same by solid: the domain walls, then each obstacle by its geometryDict name.
+    pub wall_crossings_by_solid: Vec<(String, u64)>,
+    /// Iterations and errors of the implicit pressure solver over this run (`None` for WCSPH).
+    pub pressure_solver: Option<SolverStats>,
+}
+
+impl std::fmt::Display for SolveSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "sph-solve summary")?;
+        writeln!(f, "  particles            {}", self.particles)?;
+        writeln!(
+            f,
+            "  simulated            {} s -> {} s{}",
+            self.start_time,
+            self.end_time,
+            if self.restarted { " (restart)" } else { "" }
+        )?;
+        writeln!(f, "  steps                {}", self.steps)?;
+        writeln!(f, "  mean dt              {:.4e} s", self.mean_dt)?;
+        writeln!(f, "  wall time            {:.2} s", self.wall_seconds)?;
+        writeln!(
+            f,
+            "  particle-steps/s     {:.3e}",
+            self.particle_steps_per_second
+        )?;
+        writeln!(f, "  solver bytes/particle {:.0}", self.bytes_per_particle)?;
+        write!(f, "  wall crossings caught {}", self.wall_crossings)?;
+        if self.wall_crossings_by_solid.len() > 1 {
+            let by: Vec<String> = self
+                .wall_crossings_by_solid
+                .iter()
+                .map(|(name, n)| format!("{name} {n}"))
+                .collect();
+            write!(f, " ({})", by.join(", "))?;
+        }
+        writeln!(f)?;
+        if let Some(st) = &self.pressure_solver {
+            let n = st.steps.max(1) as f64;
+            writeln!(
+                f,
+                "  pressure solver      {:.2} density + {:.2} divergence iterations per step; last errors {:.4} % and {:.4} %; {} steps not converged",
+                st.iterations as f64 / n,
+                st.iterations_v as f64 / n,
+                100.0 * st.density_error,
+                100.0 * st.divergence_error,
+                st.unconverged
+            )?;
+            let [w, p999, p99] = st.density_error_percentiles_max.map(|e| 100.0 * e);
+            writeln!(
+                f,
+                "  density error        largest over the steps: worst particle {w:.3} %, 99.9th percentile {p999:.3} %, 99th {p99:.3} %"
+            )?;
+        }
+        write!(f, "  time folders written {}", self.written.len())
+    }
+}

@@ -1,0 +1,226 @@
+//! A decomposed run's time folders and frames, written by all ranks together and byte for
+//! byte as the serial run writes them, with no rank holding more than its share of the
+//! particles.
+//!
+//! Every output lists the particles in id order ([`crate::io::id_order`]), which does not
+//! depend on the ranks. At a write, the owned particles go to **writer blocks**: rank `r`
+//! gets the ids `r·B .. (r+1)·B`, with `B` the particles per rank rounded up to a multiple of
+//! [`COLLECTIVE_ALIGN`] (ids are 0..N−1 as seeded, so a block's first id is its first place
+//! in the file). Each rank formats its block; the byte lengths are exchanged, so every rank
+//! knows where its bytes go; rank 0 creates the file and writes the header and the end, and
+//! every rank writes its part at its offset (positional writes into a file on a file system
+//! all ranks see, as MPI-IO's shared files need). The VTU frame works the same way with its
+//! compressed blocks ([`write_particles_vtu_collective`]). Rank 0 keeps the folder names, the
+//! series indices and `purgeWrite`, and renames the temporary folder into place once every
+//! rank's writes are on the disk.
+
+use super::{pack, packed_len, unpack, Comm};
+use crate::error::{Error, Result};
+use crate::io::foam_fields::FIELD_TAIL;
+use crate::io::time_folder::{
+    cloud_fields, frame_point_arrays, sync_folder, write_uniform, FolderFormat, Snapshot,
+    TimeFolderWriter, WriteTarget, Written,
+};
+use crate::io::vtk::{write_particles_vtu_collective, COLLECTIVE_ALIGN};
+use crate::io::IoError;
+use crate::particles::ParticleSet;
+use std::fs;
+use std::os::unix::fs::FileExt;
+use std::path::{Path, PathBuf};
+
+/// Any rank's failure is every rank's, so that all ranks leave at the same collective; the
+/// ranks that did not fail report [`super::distributed::DecomposeError::OtherRank`].
+pub fn agree<T>(comm: &dyn Comm, r: Result<T>) -> Result<T> {
+    let failed = comm.max_f64(if r.is_err() { 1.0 } else { 0.0 }) > 0.0;
+    match r {
+        Ok(_) if failed => Err(super::distributed::DecomposeError::OtherRank.into()),
+        r => r,
+    }
+}
+
+/// This rank's writer block: the particles whose ids it writes, in id order, with the place
+/// of the first in the files and the particle count of all ranks.
+pub struct WriterBlock {
+    /// The particles, ordered by id.
+    pub particles: ParticleSet,
+    /// Place of the first in the files (its id).
+    pub first: u64,
+    /// Particles over all ranks.
+    pub total: u64,
+}
+
+/// Sends every owned particle to the rank that writes it ([`WriterBlock`]). Ids must be
+/// 0..N−1, each on one rank (seeding gives them so, and particles are never removed).
+pub fn writer_block(comm: &dyn Comm, owned: &ParticleSet, implicit: bool) -> Result<WriterBlock> {
+    let size = comm.size();
+    let mut n = [owned.len() as u64];
+    comm.sum_u64(&mut n);
+    let total = n[0];
+    let bad = owned.id.iter().find(|&&id| id as u64 >= total);
+    let checked = match bad {
+        Some(id) => Err(Error::Setup(format!(
+            "particle id {id} is not below the particle count {total}: a decomposed run needs the ids 0..N-1 that seeding gives (lagrangian/*/origId)"
+        ))),
+        None => Ok(()),
+    };
+    agree(comm, checked)?;
+    let per = total.div_ceil(size as u64).max(1);
+    let block = per.div_ceil(COLLECTIVE_ALIGN as u64) * COLLECTIVE_ALIGN as u64;
+    let mut out = vec![Vec::new(); size];
+    for i in 0..owned.len() {
+        let r = (owned.id[i] as u64 / block) as usize;
+        pack(owned, i, implicit, &mut out[r.min(size - 1)]);
+    }
+    let got = comm.exchange(out);
+    let mut mine = ParticleSet::default();
+    for b in &got {
+        unpack(b, implicit, &mut mine);
+    }
+    let order = crate::io::id_order(&mine.id);
+    let mut particles = ParticleSet::default();
+    let len = mine.len();
+    particles.x = order.iter().map(|&i| mine.x[i as usize]).collect();
+    particles.v = order.iter().map(|&i| mine.v[i as usize]).collect();
+    particles.rho = order.iter().map(|&i| mine.rho[i as usize]).collect();
+    particles.p = order.iter().map(|&i| mine.p[i as usize]).collect();
+    particles.id = order.iter().map(|&i| mine.id[i as usize]).collect();
+    if implicit {
+        particles.kappa = order.iter().map(|&i| mine.kappa[i as usize]).collect();
+        particles.kappa_v = order.iter().map(|&i| mine.kappa_v[i as usize]).collect();
+    }
+    debug_assert_eq!(
+        packed_len(implicit) * len,
+        got.iter().map(Vec::len).sum::<usize>()
+    );
+    let first = (comm.rank() as u64 * block).min(total);
+    Ok(WriterBlock {
+        particles,
+        first,
+        total,
+    })
+}
+
+/// Writes one file of `head` (rank 0's), every rank's `body` in rank order and `tail` (rank
+/// 0's) into `path`, each rank at its offset.
+fn write_shared(comm: &dyn Comm, path: &Path, head: &[u8], body: &[u8], tail: &[u8]) -> Result<()> {
+    let me = comm.rank();
+    let got = comm.exchange(vec![
+        (body.len() as u64).to_le_bytes().to_vec();
+        comm.size()
+    ]);
+    let lens: Vec<u64> = got
+        .iter()
+        .map(|b| u64::from_le_bytes(b[..8].try_into().expect("8 bytes")))
+        .collect();
+    let at = head.len() as u64 + lens[..me].iter().sum::<u64>();
+    let end = head.len() as u64 + lens.iter().sum::<u64>();
+    let os = |e| Error::from(IoError::os(path, e));
+    let created = match me {
+        0 => fs::File::create(path).map(Some).map_err(os),
+        _ => Ok(None),
+    };
+    let created = agree(comm, created)?;
+    let written = (|| {
+        let f = match created {
+            Some(f) => f,
+            None => fs::File::options().write(true).open(path)?,
+        };
+        f.write_all_at(body, at)?;
+        if me == 0 {
+            f.write_all_at(head, 0)?;
+            f.write_all_at(tail, end)?;
+        }
+        f.sync_data()
+    })();
+    agree(comm, written.map_err(os))
+}
+
+/// The write's target, chosen by rank 0 and sent to every rank.
+fn share_target(comm: &dyn Comm, target: Option<&WriteTarget>) -> (String, PathBuf, PathBuf) {
+    let mut out = vec![Vec::new(); comm.size()];
+    if let Some(t) = target {
+        let text = format!("{}\0{}\0{}", t.name, t.tmp.display(), t.frame.display());
+        out = vec![text.into_bytes(); comm.size()];
+    }
+    let got = comm.exchange(out);
+    let text = String::from_utf8_lossy(&got[0]).into_owned();
+    let mut parts = text.split('\0');
+    let mut next = || parts.next().unwrap_or_default().to_string();
+    let (name, tmp, frame) = (next(), next(), next());
+    (name, tmp.into(), frame.into())
+}
+
+/// Writes a time folder and its frame from every rank's owned particles (`snap.particles`):
+/// the serial run's files, byte for byte. `writer` is rank 0's (the others pass `None`).
+/// Returns what rank 0's writer wrote (the others get the folder's name too).
+pub fn write_time_folder(
+    comm: &dyn Comm,
+    writer: Option<&mut TimeFolderWriter>,
+    cloud: &str,
+    snap: &Snapshot,
+    fmt: FolderFormat,
+) -> Result<Written> {
+    if fmt.compressed {
+        // refused at the start (check_supported); kept here so no path writes a wrong file
+        return Err(super::distributed::DecomposeError::Unsupported("writeCompression on").into());
+    }
+    let me = comm.rank();
+    // from every rank: one may own no particle
+    let implicit = comm.max_f64(if snap.particles.kappa.is_empty() {
+        0.0
+    } else {
+        1.0
+    }) > 0.0;
+    let block = writer_block(comm, snap.particles, implicit)?;
+    let mut writer = writer;
+    let target = match writer.as_deref_mut() {
+        Some(w) if me == 0 => Some(w.begin(snap.time)),
+        _ => None,
+    };
+    let target = match target {
+        Some(Ok(t)) => Ok(Some(t)),
+        Some(Err(e)) => Err(e),
+        None => Ok(None),
+    };
+    let target = agree(comm, target)?;
+    let (name, tmp, frame) = share_target(comm, target.as_ref());
+    let lag = tmp.join("lagrangian").join(cloud);
+    let made = match me {
+        0 => fs::create_dir_all(&lag)
+            .and_then(|_| fs::create_dir_all(tmp.join("uniform")))
+            .map_err(|e| IoError::os(&lag, e).into()),
+        _ => Ok(()),
+    };
+    agree(comm, made)?;
+    let loc = format!("{name}/lagrangian/{cloud}");
+    for (object, data) in cloud_fields(&block.particles, implicit) {
+        let head = data.head(fmt.format, &loc, object, block.total);
+        let mut body = Vec::new();
+        let formatted = data.write_values(&mut body, fmt.format, None, 0..data.len());
+        agree(
+            comm,
+            formatted.map_err(|e| IoError::os(&lag.join(object), e).into()),
+        )?;
+        write_shared(comm, &lag.join(object), &head, &body, FIELD_TAIL)?;
+    }
+    let published = match (me, writer.as_deref_mut(), &target) {
+        (0, Some(w), Some(t)) => write_uniform(&tmp, &name, snap)
+            .and_then(|_| sync_folder(&tmp))
+            .and_then(|_| w.publish(t)),
+        _ => Ok(()),
+    };
+    agree(comm, published)?;
+    let frame_done = write_particles_vtu_collective(
+        comm,
+        &frame,
+        (&block.particles.x, &frame_point_arrays(&block.particles)),
+        (block.first, block.total as usize),
+    );
+    agree(comm, frame_done.map_err(Error::from))?;
+    let finished = match (writer, target) {
+        (Some(w), Some(t)) => w.finish(t, snap.time, fmt).map(Some),
+        _ => Ok(None),
+    };
+    let finished = agree(comm, finished)?;
+    Ok(finished.unwrap_or(Written { name, notice: None }))
+}

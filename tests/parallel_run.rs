@@ -1,0 +1,255 @@
+//! `sph-solve -parallel` as a library call (issue 26, stage 2): damBreak run on 1, 2 and 3
+//! in-process ranks (`parallel::thread_comm`) writes the serial run's time folders, VTU frames,
+//! series indices, boundary frame and probe files byte for byte, with WCSPH and with DFSPH;
+//! a run stopped at a write time on 3 ranks and restarted on 2 ends byte-identical too.
+
+mod common;
+use common::{copy_case, outputs, set_entry};
+use sphwater::app::{run_solve, run_solve_decomposed, with_threads, SolveOptions};
+use sphwater::parallel::thread_comm;
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::Path;
+
+fn quiet() -> SolveOptions {
+    SolveOptions {
+        threads: Some(1),
+        quiet: true,
+        ..Default::default()
+    }
+}
+
+/// Runs the case in `dir` on `ranks` in-process ranks (each its own thread, rank r with
+/// `opts(r)`) and returns each rank's outcome: `Ok` or the error's message.
+fn outcomes(
+    dir: &Path,
+    ranks: usize,
+    opts: impl Fn(usize) -> SolveOptions,
+) -> Vec<Result<(), String>> {
+    let comms = thread_comm::ranks(ranks);
+    std::thread::scope(|s| {
+        let runs: Vec<_> = comms
+            .iter()
+            .enumerate()
+            .map(|(r, c)| {
+                let o = opts(r);
+                s.spawn(move || with_threads(Some(1), || run_solve_decomposed(dir, &o, c)))
+            })
+            .collect();
+        runs.into_iter()
+            .enumerate()
+            .map(|(r, h)| match h.join() {
+                Ok(res) => res.map(|_| ()).map_err(|e| e.to_string()),
+                Err(_) => Err(format!("rank {r} panicked")),
+            })
+            .collect()
+    })
+}
+
+/// Runs the case in `dir` on `ranks` in-process ranks; every rank must finish.
+fn run_on(dir: &Path, ranks: usize) {
+    let failed: Vec<String> = outcomes(dir, ranks, |_| quiet())
+        .into_iter()
+        .enumerate()
+        .filter_map(|(r, o)| o.err().map(|e| format!("rank {r}: {e}")))
+        .collect();
+    assert!(failed.is_empty(), "{ranks} ranks: {failed:?}");
+}
+
+/// Every output of a run: time folders, VTK/ and postProcessing/.
+fn all_outputs(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = outputs(dir);
+    let pp = dir.join("postProcessing");
+    for set in fs::read_dir(&pp).into_iter().flatten().flatten() {
+        for start in fs::read_dir(set.path()).unwrap().flatten() {
+            for f in fs::read_dir(start.path()).unwrap().flatten() {
+                let rel = f.path().strip_prefix(dir).unwrap().display().to_string();
+                out.insert(rel, fs::read(f.path()).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// The files of `a` and `b` that differ or exist in one only.
+fn differences(a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u8>>) -> Vec<String> {
+    let mut d: Vec<String> = a
+        .iter()
+        .filter(|(k, v)| b.get(*k) != Some(v))
+        .map(|(k, _)| k.clone())
+        .collect();
+    d.extend(b.keys().filter(|k| !a.contains_key(*k)).cloned());
+    d
+}
+
+/// damBreak with `edits` to its sphDict (10 mm unless they say) and controlDict, to `end`.
+fn case_with(edits: &[(&str, &str)], end: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let (tmp, dir) = copy_case("damBreak");
+    let cd = dir.join("system/controlDict");
+    set_entry(&dir.join("system/sphDict"), "particleSpacing", "0.01");
+    set_entry(&cd, "writeInterval", "0.01");
+    for (k, v) in edits {
+        match *k {
+            "writeInterval" | "writeFormat" => set_entry(&cd, k, v),
+            _ => set_entry(&dir.join("system/sphDict"), k, v),
+        }
+    }
+    set_entry(&cd, "endTime", end);
+    (tmp, dir)
+}
+
+/// Runs a copy of the case serially and on 1–3 ranks and compares every file.
+fn same_files_on_one_to_three_ranks(edits: &[(&str, &str)], end: &str) {
+    same_files_on(&[1, 2, 3], edits, end);
+}
+
+/// Runs a copy of the case serially and on each of `rank_counts` and compares every file.
+fn same_files_on(rank_counts: &[usize], edits: &[(&str, &str)], end: &str) {
+    let (_t0, serial) = case_with(edits, end);
+    let s = run_solve(&serial, &quiet()).expect("serial run");
+    let want = all_outputs(&serial);
+    let folders = want.keys().filter(|k| k.ends_with("/positions")).count();
+    println!(
+        "serial: {} particles, {} steps, {} files, {folders} time folders",
+        s.particles,
+        s.steps,
+        want.len()
+    );
+    assert!(folders >= 3, "the run wrote {folders} time folders");
+    for &ranks in rank_counts {
+        let (_t, dir) = case_with(edits, end);
+        run_on(&dir, ranks);
+        let got = all_outputs(&dir);
+        let diff = differences(&want, &got);
+        println!("{ranks} ranks: {} files, {} differ", got.len(), diff.len());
+        assert!(
+            diff.is_empty(),
+            "{ranks} ranks: files differ from the serial run's: {diff:?}"
+        );
+    }
+}
+
+#[test]
+fn wcsph_on_one_to_three_ranks_writes_the_serial_run_byte_for_byte() {
+    same_files_on_one_to_three_ranks(&[], "0.03");
+}
+
+#[test]
+fn dfsph_on_one_to_three_ranks_writes_the_serial_run_byte_for_byte() {
+    same_files_on_one_to_three_ranks(&[("pressureSolver", "{ type dfsph; }")], "0.06");
+}
+
+/// At the shipped 6 mm (28 k particles) the writer blocks of 16 384 ids split over the ranks,
+/// so several ranks write parts of every file (ascii fields here, binary above).
+#[test]
+fn writer_blocks_split_over_ranks_in_ascii_and_binary() {
+    let fine = [("particleSpacing", "0.006"), ("writeInterval", "0.002")];
+    same_files_on(
+        &[2, 3],
+        &[fine[0], fine[1], ("writeFormat", "ascii")],
+        "0.004",
+    );
+    same_files_on(&[2], &fine, "0.004");
+}
+
+/// Stopped at a write time on 3 ranks, restarted from it on 2: the serial run's last folder.
+#[test]
+fn a_run_stopped_on_three_ranks_and_restarted_on_two_ends_as_the_serial_run() {
+    let (_t0, serial) = case_with(&[], "0.03");
+    run_solve(&serial, &quiet()).expect("serial run");
+    let (_t1, dir) = case_with(&[], "0.02");
+    run_on(&dir, 3);
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "endTime", "0.03");
+    set_entry(&cd, "startFrom", "latestTime");
+    run_on(&dir, 2);
+    // every time folder and frame, the series indices and the boundary frame
+    let (want, got) = (outputs(&serial), outputs(&dir));
+    let diff = differences(&want, &got);
+    println!(
+        "restarted on 2 ranks: {} files, {} differ from the serial run's",
+        got.len(),
+        diff.len()
+    );
+    assert!(
+        want.keys().any(|k| k.starts_with("0.03/")),
+        "no folder 0.03"
+    );
+    assert!(diff.is_empty(), "files differ after the restart: {diff:?}");
+}
+
+/// Runs on `ranks` and returns every rank's error message ("ok" where it finished).
+fn errors_on(dir: &Path, ranks: usize) -> Vec<String> {
+    outcomes(dir, ranks, |_| quiet())
+        .into_iter()
+        .map(|o| o.err().unwrap_or_else(|| "ok".into()))
+        .collect()
+}
+
+#[test]
+fn a_decomposition_that_does_not_fit_the_run_is_a_clear_error() {
+    let (_t, dir) = case_with(&[], "0.01");
+    let dict = dir.join("system/decomposeParDict");
+    let head = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object decomposeParDict;\n}\n";
+    fs::write(&dict, format!("{head}numberOfSubdomains 4;\nmethod rcb;\n")).unwrap();
+    let e = errors_on(&dir, 2);
+    println!("{e:?}");
+    assert!(e.iter().all(|m| m.contains("decomposeParDict:8")
+        && m.contains("numberOfSubdomains is 4")
+        && m.contains("2 ranks")));
+    fs::write(
+        &dict,
+        format!("{head}numberOfSubdomains 2;\nmethod scotch;\n"),
+    )
+    .unwrap();
+    let e = errors_on(&dir, 2);
+    println!("{e:?}");
+    assert!(e
+        .iter()
+        .all(|m| m.contains("decomposeParDict:9") && m.contains("method scotch is not available")));
+    // nothing was written
+    assert!(!dir.join("0").exists(), "a refused run wrote a time folder");
+}
+
+#[test]
+fn a_function_object_the_decomposition_cannot_sample_is_refused_by_name() {
+    let (_t, dir) = copy_case("damBreakCylinder");
+    let e = errors_on(&dir, 2);
+    println!("{e:?}");
+    assert!(e.iter().all(|m| m.contains("system/controlDict")
+        && m.contains("'cylinderLoad' (forces)")
+        && m.contains("-noFunctionObjects")));
+    assert!(!dir.join("0").exists(), "a refused run wrote a time folder");
+}
+
+/// SIGTERM on one rank (the batch system's time limit): every rank finishes the same step and
+/// the ranks write the folder a serial run stopped the same way writes.
+#[test]
+fn sigterm_on_one_rank_stops_every_rank_with_the_serial_runs_last_folder() {
+    use std::sync::atomic::AtomicUsize;
+    use std::sync::Arc;
+    let stopped = |stop: Arc<AtomicUsize>| SolveOptions {
+        stop: Some(stop),
+        ..quiet()
+    };
+    let (_t0, serial) = case_with(&[], "0.03");
+    let e = run_solve(&serial, &stopped(Arc::new(AtomicUsize::new(15)))).unwrap_err();
+    println!("serial: {e}");
+    let (_t1, dir) = case_with(&[], "0.03");
+    // the signal reaches rank 1 only
+    let msgs: Vec<String> = outcomes(&dir, 3, |r| {
+        stopped(Arc::new(AtomicUsize::new(if r == 1 { 15 } else { 0 })))
+    })
+    .into_iter()
+    .map(|o| o.err().unwrap_or_else(|| "finished".into()))
+    .collect();
+    println!("ranks: {msgs:?}");
+    assert!(msgs
+        .iter()
+        .all(|m| m.contains("stopped by signal 15") && m.contains("step 1")));
+    let diff = differences(&outputs(&serial), &outputs(&dir));
+    assert!(
+        diff.is_empty(),
+        "files differ from the serial run stopped alike: {diff:?}"
+    );
+}
