@@ -139,8 +139,9 @@ fn dfsph_on_one_to_three_ranks_writes_the_serial_run_byte_for_byte() {
     same_files_on_one_to_three_ranks(&[("pressureSolver", "{ type dfsph; }")], "0.06");
 }
 
-/// At the shipped 6 mm (28 k particles) the writer blocks of 16 384 ids split over the ranks,
-/// so several ranks write parts of every file (ascii fields here, binary above).
+/// At the shipped 6 mm (28 k particles) the writer blocks of 16 384 ids split over two ranks,
+/// at 5.5 mm (37 k) over three, so several ranks write parts of every file (ascii fields here,
+/// binary above).
 #[test]
 fn writer_blocks_split_over_ranks_in_ascii_and_binary() {
     let fine = [("particleSpacing", "0.006"), ("writeInterval", "0.002")];
@@ -150,6 +151,10 @@ fn writer_blocks_split_over_ranks_in_ascii_and_binary() {
         "0.004",
     );
     same_files_on(&[2], &fine, "0.004");
+    // 5.5 mm: more than two blocks, so three ranks write, and the VTU's base64 stream is cut
+    // at two rank boundaries
+    let finer = [("particleSpacing", "0.0055"), ("writeInterval", "0.002")];
+    same_files_on(&[3], &finer, "0.004");
 }
 
 /// Stopped at a write time on 3 ranks, restarted from it on 2: the serial run's last folder.

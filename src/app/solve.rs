@@ -62,8 +62,11 @@ pub fn run_solve_decomposed(
     opts: &SolveOptions,
     comm: &dyn Comm,
 ) -> Result<SolveSummary> {
-    crate::case::decompose::check(dir, comm.size())?;
-    let mut case = Case::open_with(dir, opts.dict.as_deref())?;
+    // one rank's failure to read the case (a file being edited) stops every rank here
+    let opened = crate::case::decompose::check(dir, comm.size())
+        .map_err(Error::from)
+        .and_then(|_| Case::open_with(dir, opts.dict.as_deref()).map_err(Error::from));
+    let mut case = crate::parallel::output::agree(comm, opened)?;
     if opts.no_function_objects {
         case.control.probes.clear();
         case.control.forces.clear();
@@ -72,6 +75,26 @@ pub fn run_solve_decomposed(
     let mut opts = opts.clone();
     opts.quiet |= comm.rank() != 0;
     solve_case(&case, &opts, Some(comm))
+}
+
+/// Rank 0's start folder (`None`: seeding), sent to every rank.
+fn share_start_folder(comm: &dyn Comm, case: &Case) -> Result<Option<String>> {
+    let mut out = vec![Vec::new(); comm.size()];
+    if comm.rank() == 0 {
+        let folders = crate::io::time_folder::time_folders(&case.dir, &case.sph.cloud);
+        // a listing that fails is reported by every rank's own read below
+        let name = folders
+            .map(|f| super::start::start_folder(case, &f))
+            .unwrap_or(None);
+        let msg = match name {
+            Some(n) => [b"1".as_slice(), n.as_bytes()].concat(),
+            None => b"0".to_vec(),
+        };
+        out = vec![msg; comm.size()];
+    }
+    let got = comm.exchange(out);
+    let msg = &got[0];
+    Ok((msg.first() == Some(&b'1')).then(|| String::from_utf8_lossy(&msg[1..]).into_owned()))
 }
 
 /// Why a run stopped before its end time.
@@ -179,7 +202,7 @@ impl<'c> Run<'c> {
     fn open(case: &Case, opts: &SolveOptions, comm: Option<&'c dyn Comm>) -> Result<Self> {
         let c = &case.control;
         if comm.is_some() {
-            check_decomposable(case)?;
+            agree_on(comm, check_decomposable(case))?;
         }
         let rank = comm.map_or(0, |c| c.rank());
         let setup = case.solver_setup();
@@ -191,7 +214,25 @@ impl<'c> Run<'c> {
             Ok(())
         };
         agree_on(comm, tidied)?;
-        let mut start = agree_on(comm, start_state(case, &setup, &progress))?;
+        // a decomposed run starts where rank 0 sees the case start
+        let chosen = match comm {
+            None => Ok(None),
+            Some(c) => agree_on(comm, share_start_folder(c, case)).map(Some),
+        }?;
+        let mut start = agree_on(comm, start_state(case, &setup, &progress, chosen))?;
+        if let Some(c) = comm {
+            // every rank read the same state (a folder that changed under the run is refused)
+            let n = start.particles.len() as f64;
+            let same = c.max_f64(n) == n && c.max_f64(-n) == -n;
+            let checked = match same {
+                true => Ok(()),
+                false => Err(Error::Setup(format!(
+                    "{}: the ranks read start states of different sizes: the time folder changed while the run started",
+                    case.dir.display()
+                ))),
+            };
+            agree_on(comm, checked)?;
+        }
         if let Err((_, why)) = c.check_budget(start.time) {
             return Err(Error::Setup(format!(
                 "{}: {why}",
@@ -343,20 +384,13 @@ impl<'c> Run<'c> {
         };
         let written = match self.engine.comm() {
             None => self.writer.write(&snap, fmt)?,
-            Some(comm) => {
-                let writer = (comm.rank() == 0).then_some(&mut self.writer);
-                let w = crate::parallel::output::write_time_folder(
-                    comm,
-                    writer,
-                    &self.cloud,
-                    &snap,
-                    fmt,
-                )?;
-                if comm.rank() != 0 {
-                    self.writer.written.push(w.name.clone());
-                }
-                w
-            }
+            Some(comm) => crate::parallel::output::write_time_folder(
+                comm,
+                &mut self.writer,
+                &self.cloud,
+                &snap,
+                fmt,
+            )?,
         };
         drop(owned);
         if let Some(line) = &written.notice {
@@ -497,8 +531,13 @@ impl<'c> Run<'c> {
             return;
         }
         self.dict.1 = now;
-        let read = foam::read_file(&self.dict.0).and_then(|d| Control::from_dict(&d));
-        let checked = read.map_err(|e| e.to_string()).and_then(|new| {
+        let read = self.read_dict().and_then(|d| Control::from_dict(&d));
+        let decomposed = self.engine.comm().is_some();
+        let checked = read.map_err(|e| e.to_string()).and_then(|mut new| {
+            if decomposed && new.write_compression && !self.ctl.write_compression {
+                self.progress.line("Warning: writeCompression on is not supported by the decomposed solver yet; the run goes on writing uncompressed");
+                new.write_compression = false;
+            }
             let new = new.runtime_update_of(&self.ctl);
             match new.check_budget(self.t) {
                 Ok(()) => Ok(new),
@@ -521,6 +560,26 @@ impl<'c> Run<'c> {
                 "Warning: system/controlDict changed but cannot be used ({e}); the run goes on with the settings it had"
             )),
         }
+    }
+
+    /// Reads controlDict for a re-read: in a decomposed run rank 0 reads the file and every
+    /// rank parses the same bytes, so all ranks go on with the same settings.
+    fn read_dict(
+        &self,
+    ) -> std::result::Result<crate::case::foam::Dict, crate::case::foam::FoamError> {
+        let path = &self.dict.0;
+        let Some(comm) = self.engine.comm() else {
+            return foam::read_file(path);
+        };
+        let mut out = vec![Vec::new(); comm.size()];
+        if comm.rank() == 0 {
+            // an unreadable file is sent as no bytes: every rank then reports it alike
+            let bytes = fs::read(path).unwrap_or_default();
+            out = vec![bytes; comm.size()];
+        }
+        let got = comm.exchange(out);
+        let text = String::from_utf8_lossy(&got[0]).into_owned();
+        foam::parse_str(&text, path)
     }
 
     /// The log line of a write time: speed, the implicit solver's iterations, time left.

@@ -70,23 +70,36 @@ pub(super) fn tidy(case: &Case, progress: &Progress) -> Result<()> {
     Ok(())
 }
 
-/// Reads the start state: the time folder `startFrom` names, or a fresh seeding when there is
-/// none.
-pub(super) fn start_state(case: &Case, setup: &Setup, progress: &Progress) -> Result<Start> {
+/// The time folder `startFrom` names among `folders` (none: seed afresh).
+pub(super) fn start_folder(case: &Case, folders: &[(f64, String)]) -> Option<String> {
     let c = &case.control;
-    let cloud = &case.sph.cloud;
-    // what a kill between two renames left is put back first
-
-    let folders = tf::time_folders(&case.dir, cloud)?;
-    let start_folder = match c.start_from {
-        StartFrom::LatestTime => folders.last().cloned(),
-        StartFrom::FirstTime => folders.first().cloned(),
+    let found = match c.start_from {
+        StartFrom::LatestTime => folders.last(),
+        StartFrom::FirstTime => folders.first(),
         StartFrom::StartTime => folders
             .iter()
-            .find(|(t, name)| folder_is(name, *t, c.start_time))
-            .cloned(),
+            .find(|(t, name)| folder_is(name, *t, c.start_time)),
     };
-    if let Some((_, name)) = start_folder {
+    found.map(|(_, name)| name.clone())
+}
+
+/// Reads the start state: the time folder `startFrom` names, or a fresh seeding when there is
+/// none.
+/// `chosen` overrides the choice of the folder (a decomposed run's: rank 0's, so that every
+/// rank starts from the same folder whatever its view of the file system).
+pub(super) fn start_state(
+    case: &Case,
+    setup: &Setup,
+    progress: &Progress,
+    chosen: Option<Option<String>>,
+) -> Result<Start> {
+    let (c, cloud) = (&case.control, &case.sph.cloud);
+    let folders = tf::time_folders(&case.dir, cloud)?;
+    let start_folder = match chosen {
+        Some(name) => name,
+        None => start_folder(case, &folders),
+    };
+    if let Some(name) = start_folder {
         let folder = case.dir.join(&name);
         set_stage(Stage::ReadingFields, 0);
         let (particles, time, step) = tf::read_state(&folder, cloud)?;

@@ -102,8 +102,16 @@ impl FunctionObjects {
         let prec = self.precision;
         let serial = probes::stepper_values(stepper);
         let at = at.unwrap_or(&serial);
+        // every probe set is sampled (a decomposed run's sampling is collective) before an
+        // error is returned
+        let mut first_error = None;
         for p in &mut self.probes {
-            p.sample(at, t, step, prec)?;
+            if let Err(e) = p.sample(at, t, step, prec) {
+                first_error.get_or_insert(e);
+            }
+        }
+        if let Some(e) = first_error {
+            return Err(e);
         }
         for h in &mut self.heights {
             h.sample(stepper, t, step, prec)?;

@@ -29,6 +29,49 @@ impl Comm for MpiComm {
         self.world.size() as usize
     }
     fn exchange(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        // MPI counts and displacements are 32-bit: the messages go in rounds of at most
+        // ROUND / size bytes each, so that no count or displacement passes 2³¹
+        let size = self.size();
+        let step = (ROUND / size).max(1);
+        let mut sent = vec![0usize; size];
+        let mut got = vec![Vec::new(); size];
+        loop {
+            let part: Vec<&[u8]> = out
+                .iter()
+                .zip(&sent)
+                .map(|(m, &s)| &m[s..(s + step).min(m.len())])
+                .collect();
+            let left = out.iter().zip(&sent).any(|(m, &s)| m.len() - s > step);
+            for (r, g) in self.exchange_once(&part).into_iter().enumerate() {
+                got[r].extend_from_slice(&g);
+            }
+            for (s, p) in sent.iter_mut().zip(&part) {
+                *s += p.len();
+            }
+            if self.max_f64(if left { 1.0 } else { 0.0 }) == 0.0 {
+                return got;
+            }
+        }
+    }
+    fn max_f64(&self, v: f64) -> f64 {
+        let mut m = 0.0f64;
+        self.world
+            .all_reduce_into(&v, &mut m, SystemOperation::max());
+        m
+    }
+    fn sum_u64(&self, v: &mut [u64]) {
+        let send = v.to_vec();
+        self.world
+            .all_reduce_into(&send[..], v, SystemOperation::sum());
+    }
+}
+
+/// Bytes a rank receives at most in one round of [`MpiComm::exchange`].
+const ROUND: usize = 1 << 30;
+
+impl MpiComm {
+    /// One `MPI_Alltoallv` round of messages that fit 32-bit counts.
+    fn exchange_once(&self, out: &[&[u8]]) -> Vec<Vec<u8>> {
         let size = self.size();
         let counts: Vec<Count> = out.iter().map(|m| m.len() as Count).collect();
         let mut rcounts = vec![0 as Count; size];
@@ -51,17 +94,6 @@ impl Comm for MpiComm {
                 recv[s..s + rcounts[r] as usize].to_vec()
             })
             .collect()
-    }
-    fn max_f64(&self, v: f64) -> f64 {
-        let mut m = 0.0f64;
-        self.world
-            .all_reduce_into(&v, &mut m, SystemOperation::max());
-        m
-    }
-    fn sum_u64(&self, v: &mut [u64]) {
-        let send = v.to_vec();
-        self.world
-            .all_reduce_into(&send[..], v, SystemOperation::sum());
     }
 }
 

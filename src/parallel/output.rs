@@ -26,7 +26,7 @@ use crate::io::IoError;
 use crate::particles::ParticleSet;
 use std::fs;
 use std::os::unix::fs::FileExt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Any rank's failure is every rank's, so that all ranks leave at the same collective; the
 /// ranks that did not fail report [`super::distributed::DecomposeError::OtherRank`].
@@ -93,6 +93,21 @@ pub fn writer_block(comm: &dyn Comm, owned: &ParticleSet, implicit: bool) -> Res
         got.iter().map(Vec::len).sum::<usize>()
     );
     let first = (comm.rank() as u64 * block).min(total);
+    // every id once: the block holds exactly the ids first.. in order (duplicated ids would
+    // misalign the frame's blocks)
+    let whole = particles
+        .id
+        .iter()
+        .enumerate()
+        .all(|(k, &id)| id as u64 == first + k as u64)
+        && len as u64 == block.min(total - first);
+    let whole = match whole {
+        true => Ok(()),
+        false => Err(Error::Setup(format!(
+            "the particle ids are not 0..{total} each once (lagrangian/*/origId): a decomposed run needs them so"
+        ))),
+    };
+    agree(comm, whole)?;
     Ok(WriterBlock {
         particles,
         first,
@@ -135,27 +150,33 @@ fn write_shared(comm: &dyn Comm, path: &Path, head: &[u8], body: &[u8], tail: &[
     agree(comm, written.map_err(os))
 }
 
-/// The write's target, chosen by rank 0 and sent to every rank.
-fn share_target(comm: &dyn Comm, target: Option<&WriteTarget>) -> (String, PathBuf, PathBuf) {
+/// The write's target, chosen by rank 0 (`Some` there) and sent to every rank as the folder's
+/// name and the frame's index; each rank makes the paths in its own view of the case.
+fn share_target(
+    comm: &dyn Comm,
+    writer: &TimeFolderWriter,
+    target: Option<&WriteTarget>,
+) -> WriteTarget {
     let mut out = vec![Vec::new(); comm.size()];
     if let Some(t) = target {
-        let text = format!("{}\0{}\0{}", t.name, t.tmp.display(), t.frame.display());
-        out = vec![text.into_bytes(); comm.size()];
+        let mut msg = (t.index as u64).to_le_bytes().to_vec();
+        msg.extend_from_slice(t.name.as_bytes());
+        out = vec![msg; comm.size()];
     }
     let got = comm.exchange(out);
-    let text = String::from_utf8_lossy(&got[0]).into_owned();
-    let mut parts = text.split('\0');
-    let mut next = || parts.next().unwrap_or_default().to_string();
-    let (name, tmp, frame) = (next(), next(), next());
-    (name, tmp.into(), frame.into())
+    let msg = &got[0];
+    let index = u64::from_le_bytes(msg[..8].try_into().expect("8 bytes")) as usize;
+    // the names are OpenFOAM time names: ASCII digits, '.', 'e', '-'
+    let name = String::from_utf8_lossy(&msg[8..]).into_owned();
+    writer.target(name, None, index)
 }
 
 /// Writes a time folder and its frame from every rank's owned particles (`snap.particles`):
-/// the serial run's files, byte for byte. `writer` is rank 0's (the others pass `None`).
-/// Returns what rank 0's writer wrote (the others get the folder's name too).
+/// the serial run's files, byte for byte. Rank 0's `writer` names the folder, keeps the
+/// series and purges; the other ranks' writers only make the paths. Returns what was written.
 pub fn write_time_folder(
     comm: &dyn Comm,
-    writer: Option<&mut TimeFolderWriter>,
+    writer: &mut TimeFolderWriter,
     cloud: &str,
     snap: &Snapshot,
     fmt: FolderFormat,
@@ -172,23 +193,22 @@ pub fn write_time_folder(
         1.0
     }) > 0.0;
     let block = writer_block(comm, snap.particles, implicit)?;
-    let mut writer = writer;
-    let target = match writer.as_deref_mut() {
-        Some(w) if me == 0 => Some(w.begin(snap.time)),
-        _ => None,
-    };
-    let target = match target {
-        Some(Ok(t)) => Ok(Some(t)),
-        Some(Err(e)) => Err(e),
-        None => Ok(None),
+    let target = match me {
+        0 => writer.begin(snap.time).map(Some),
+        _ => Ok(None),
     };
     let target = agree(comm, target)?;
-    let (name, tmp, frame) = share_target(comm, target.as_ref());
+    let shared = share_target(comm, writer, target.as_ref());
+    let (name, tmp, frame) = (
+        shared.name.clone(),
+        shared.tmp.clone(),
+        shared.frame.clone(),
+    );
     let lag = tmp.join("lagrangian").join(cloud);
     let made = match me {
-        0 => fs::create_dir_all(&lag)
-            .and_then(|_| fs::create_dir_all(tmp.join("uniform")))
-            .map_err(|e| IoError::os(&lag, e).into()),
+        0 => [lag.clone(), tmp.join("uniform")]
+            .iter()
+            .try_for_each(|d| fs::create_dir_all(d).map_err(|e| IoError::os(d, e).into())),
         _ => Ok(()),
     };
     agree(comm, made)?;
@@ -203,11 +223,11 @@ pub fn write_time_folder(
         )?;
         write_shared(comm, &lag.join(object), &head, &body, FIELD_TAIL)?;
     }
-    let published = match (me, writer.as_deref_mut(), &target) {
-        (0, Some(w), Some(t)) => write_uniform(&tmp, &name, snap)
+    let published = match &target {
+        Some(t) => write_uniform(&tmp, &name, snap)
             .and_then(|_| sync_folder(&tmp))
-            .and_then(|_| w.publish(t)),
-        _ => Ok(()),
+            .and_then(|_| writer.publish(t)),
+        None => Ok(()),
     };
     agree(comm, published)?;
     let frame_done = write_particles_vtu_collective(
@@ -217,10 +237,12 @@ pub fn write_time_folder(
         (block.first, block.total as usize),
     );
     agree(comm, frame_done.map_err(Error::from))?;
-    let finished = match (writer, target) {
-        (Some(w), Some(t)) => w.finish(t, snap.time, fmt).map(Some),
-        _ => Ok(None),
+    let finished = match target {
+        Some(t) => writer.finish(t, snap.time, fmt),
+        None => {
+            writer.written.push(name.clone());
+            Ok(Written { name, notice: None })
+        }
     };
-    let finished = agree(comm, finished)?;
-    Ok(finished.unwrap_or(Written { name, notice: None }))
+    agree(comm, finished)
 }

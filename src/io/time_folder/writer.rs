@@ -103,6 +103,8 @@ pub struct WriteTarget {
     /// The frame's path and its name in the series.
     pub frame: PathBuf,
     frame_file: String,
+    /// The frame's index in the series.
+    pub index: usize,
 }
 
 /// Writes the time folders of a run and the frames of its particle series
@@ -189,13 +191,21 @@ impl TimeFolderWriter {
         let tmp = self.dir.join(format!(".{name}.tmp"));
         let _ = fs::remove_dir_all(&tmp);
         let index = self.series.frames.iter().filter(|f| f.time < t).count();
-        Ok(WriteTarget {
+        Ok(self.target(name, notice, index))
+    }
+
+    /// The target of folder `name` with frame `index` (the temporary folder and the frame's
+    /// path in this writer's case): what [`TimeFolderWriter::begin`] chose, rebuilt from its
+    /// name and index on another rank of a decomposed run.
+    pub fn target(&self, name: String, notice: Option<String>, index: usize) -> WriteTarget {
+        WriteTarget {
+            tmp: self.dir.join(format!(".{name}.tmp")),
             frame: self.series.frame_path(index),
             frame_file: self.series.frame_name(index),
+            index,
             name,
             notice,
-            tmp,
-        })
+        }
     }
 
     /// Renames the written temporary folder into place.

@@ -59,11 +59,19 @@ pub fn write_particles_vtu_collective(
     let me = comm.rank();
     if n == 0 {
         let r = if me == 0 {
-            write_empty(path, "UnstructuredGrid").map_err(|e| io::Error::other(e.to_string()))
+            write_empty(path, "UnstructuredGrid")
         } else {
             Ok(())
         };
-        return agree_io(comm, r).map_err(|e| IoError::os(path, e));
+        let failed = comm.max_f64(if r.is_err() { 1.0 } else { 0.0 }) > 0.0;
+        return match (r, failed) {
+            (Err(e), _) => Err(e),
+            (Ok(()), true) => Err(IoError::os(
+                path,
+                io::Error::other("another rank failed to write this file"),
+            )),
+            (Ok(()), false) => Ok(()),
+        };
     }
     let [t0, t1, t2, t3] = frame_texts(n, arrays);
     let [points, connectivity, offsets, types] = frame_arrays(x, None, first);
