@@ -77,6 +77,42 @@ pub fn run_solve_decomposed(
     solve_case(&case, &opts, Some(comm))
 }
 
+/// The start state, the same on every rank of a decomposed run: rank 0 tidies the case before
+/// any rank lists its time folders, chooses the start folder and sends it to all; the ranks then
+/// check that they read states of one size (a folder that changed under the start is refused).
+fn agreed_start(
+    case: &Case,
+    setup: &crate::solver::Setup,
+    progress: &Progress,
+    comm: Option<&dyn Comm>,
+) -> Result<super::start::Start> {
+    let rank = comm.map_or(0, |c| c.rank());
+    let tidied = if rank == 0 {
+        tidy(case, progress)
+    } else {
+        Ok(())
+    };
+    agree_on(comm, tidied)?;
+    let chosen = match comm {
+        None => Ok(None),
+        Some(c) => agree_on(comm, share_start_folder(c, case)).map(Some),
+    }?;
+    let start = agree_on(comm, start_state(case, setup, progress, chosen))?;
+    if let Some(c) = comm {
+        let n = start.particles.len() as f64;
+        let same = c.max_f64(n) == n && c.max_f64(-n) == -n;
+        let checked = match same {
+            true => Ok(()),
+            false => Err(Error::Setup(format!(
+                "{}: the ranks read start states of different sizes: the time folder changed while the run started",
+                case.dir.display()
+            ))),
+        };
+        agree_on(comm, checked)?;
+    }
+    Ok(start)
+}
+
 /// Rank 0's start folder (`None`: seeding), sent to every rank.
 fn share_start_folder(comm: &dyn Comm, case: &Case) -> Result<Option<String>> {
     let mut out = vec![Vec::new(); comm.size()];
@@ -207,32 +243,7 @@ impl<'c> Run<'c> {
         let rank = comm.map_or(0, |c| c.rank());
         let setup = case.solver_setup();
         let progress = Progress::new(1000, opts.quiet);
-        // rank 0 tidies the case before any rank lists its time folders
-        let tidied = if rank == 0 {
-            tidy(case, &progress)
-        } else {
-            Ok(())
-        };
-        agree_on(comm, tidied)?;
-        // a decomposed run starts where rank 0 sees the case start
-        let chosen = match comm {
-            None => Ok(None),
-            Some(c) => agree_on(comm, share_start_folder(c, case)).map(Some),
-        }?;
-        let mut start = agree_on(comm, start_state(case, &setup, &progress, chosen))?;
-        if let Some(c) = comm {
-            // every rank read the same state (a folder that changed under the run is refused)
-            let n = start.particles.len() as f64;
-            let same = c.max_f64(n) == n && c.max_f64(-n) == -n;
-            let checked = match same {
-                true => Ok(()),
-                false => Err(Error::Setup(format!(
-                    "{}: the ranks read start states of different sizes: the time folder changed while the run started",
-                    case.dir.display()
-                ))),
-            };
-            agree_on(comm, checked)?;
-        }
+        let mut start = agreed_start(case, &setup, &progress, comm)?;
         if let Err((_, why)) = c.check_budget(start.time) {
             return Err(Error::Setup(format!(
                 "{}: {why}",
