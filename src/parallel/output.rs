@@ -23,7 +23,7 @@ use crate::io::time_folder::{
 };
 use crate::io::vtk::{write_particles_vtu_collective, COLLECTIVE_ALIGN};
 use crate::io::IoError;
-use crate::particles::ParticleSet;
+use crate::particles::{ParticleSet, PermuteScratch};
 use std::fs;
 use std::os::unix::fs::FileExt;
 use std::path::Path;
@@ -76,18 +76,12 @@ pub fn writer_block(comm: &dyn Comm, owned: &ParticleSet, implicit: bool) -> Res
     for b in &got {
         unpack(b, implicit, &mut mine);
     }
-    let order = crate::io::id_order(&mine.id);
-    let mut particles = ParticleSet::default();
-    let len = mine.len();
-    particles.x = order.iter().map(|&i| mine.x[i as usize]).collect();
-    particles.v = order.iter().map(|&i| mine.v[i as usize]).collect();
-    particles.rho = order.iter().map(|&i| mine.rho[i as usize]).collect();
-    particles.p = order.iter().map(|&i| mine.p[i as usize]).collect();
-    particles.id = order.iter().map(|&i| mine.id[i as usize]).collect();
-    if implicit {
-        particles.kappa = order.iter().map(|&i| mine.kappa[i as usize]).collect();
-        particles.kappa_v = order.iter().map(|&i| mine.kappa_v[i as usize]).collect();
-    }
+    let mut particles = mine;
+    particles.permute(
+        &crate::io::id_order(&particles.id),
+        &mut PermuteScratch::default(),
+    );
+    let len = particles.len();
     debug_assert_eq!(
         packed_len(implicit) * len,
         got.iter().map(Vec::len).sum::<usize>()

@@ -43,9 +43,13 @@ pub fn frame_point_arrays(ps: &ParticleSet) -> [PointArray<'_>; 4] {
 
 /// The VTU frame of a particle state, the particles in id order (as in the time folders).
 pub fn write_particle_frame(path: &Path, ps: &ParticleSet) -> Result<()> {
-    // streamed from the particle arrays through the order: a frame needs no copy of itself
-    let order = crate::io::id_order(&ps.id);
-    write_particles_vtu_in(path, &ps.x, &frame_point_arrays(ps), Some(&order))?;
+    write_frame_in(path, ps, &crate::io::id_order(&ps.id))
+}
+
+/// The VTU frame with the particles listed in `order` ([`crate::io::id_order`]), streamed from
+/// the particle arrays through it: a frame needs no copy of itself.
+fn write_frame_in(path: &Path, ps: &ParticleSet, order: &[u32]) -> Result<()> {
+    write_particles_vtu_in(path, &ps.x, &frame_point_arrays(ps), Some(order))?;
     Ok(())
 }
 
@@ -178,9 +182,11 @@ impl TimeFolderWriter {
     /// run).
     pub fn write(&mut self, snap: &Snapshot, fmt: FolderFormat) -> Result<Written> {
         let target = self.begin(snap.time)?;
-        write_folder(&target.tmp, &target.name, &self.cloud, snap, fmt)?;
+        // one sort for the folder and the frame
+        let order = crate::io::id_order(&snap.particles.id);
+        write_folder(&target.tmp, &target.name, &self.cloud, snap, fmt, &order)?;
         self.publish(&target)?;
-        write_particle_frame(&target.frame, snap.particles)?;
+        write_frame_in(&target.frame, snap.particles, &order)?;
         self.finish(target, snap.time, fmt)
     }
 
@@ -276,18 +282,18 @@ fn write_folder(
     cloud: &str,
     snap: &Snapshot,
     fmt: FolderFormat,
+    order: &[u32],
 ) -> Result<()> {
     let ps = snap.particles;
     let lag = tmp.join("lagrangian").join(cloud);
     let loc = format!("{name}/lagrangian/{cloud}");
-    let order = crate::io::id_order(&ps.id);
     for (object, data) in cloud_fields(ps, !ps.kappa.is_empty()) {
         ff::write_field_data(
             &lag.join(object),
             (&loc, object),
             (fmt.format, fmt.compressed),
             data,
-            Some(&order),
+            Some(order),
         )?;
     }
     write_uniform(tmp, name, snap)?;
