@@ -1,6 +1,7 @@
 //! `sph-solve -parallel` as a library call (issue 26, stage 2): damBreak run on 1, 2 and 3
 //! in-process ranks (`parallel::thread_comm`) writes the serial run's time folders, VTU frames,
-//! series indices, boundary frame and probe files byte for byte, with WCSPH and with DFSPH;
+//! series indices, boundary frame and function-object files (probes, forces, interface
+//! heights) byte for byte, with WCSPH and with DFSPH;
 //! a run stopped at a write time on 3 ranks and restarted on 2 ends byte-identical too.
 
 mod common;
@@ -157,30 +158,33 @@ fn writer_blocks_split_over_ranks_in_ascii_and_binary() {
     same_files_on(&[3], &finer, "0.004");
 }
 
-/// Stopped at a write time on 3 ranks, restarted from it on 2: the serial run's last folder.
-#[test]
-fn a_run_stopped_on_three_ranks_and_restarted_on_two_ends_as_the_serial_run() {
-    let (_t0, serial) = case_with(&[], "0.03");
-    run_solve(&serial, &quiet()).expect("serial run");
-    let (_t1, dir) = case_with(&[], "0.02");
-    run_on(&dir, 3);
+/// `serial` run to 0.03 s serially, `dir` (the same case, ending at 0.02 s) on 3 ranks and
+/// then restarted from its last folder on 2 to 0.03 s: every time folder and frame, the series
+/// indices and the boundary frame are the serial run's; `must` names a file the run writes.
+fn restarted_on_two_is_the_serial_run(serial: &Path, dir: &Path, must: &str) {
+    run_solve(serial, &quiet()).expect("serial run");
+    run_on(dir, 3);
     let cd = dir.join("system/controlDict");
     set_entry(&cd, "endTime", "0.03");
     set_entry(&cd, "startFrom", "latestTime");
-    run_on(&dir, 2);
-    // every time folder and frame, the series indices and the boundary frame
-    let (want, got) = (outputs(&serial), outputs(&dir));
+    run_on(dir, 2);
+    let (want, got) = (outputs(serial), outputs(dir));
     let diff = differences(&want, &got);
     println!(
         "restarted on 2 ranks: {} files, {} differ from the serial run's",
         got.len(),
         diff.len()
     );
-    assert!(
-        want.keys().any(|k| k.starts_with("0.03/")),
-        "no folder 0.03"
-    );
+    assert!(want.keys().any(|k| k.starts_with(must)), "no {must}");
     assert!(diff.is_empty(), "files differ after the restart: {diff:?}");
+}
+
+/// Stopped at a write time on 3 ranks, restarted from it on 2: the serial run's last folder.
+#[test]
+fn a_run_stopped_on_three_ranks_and_restarted_on_two_ends_as_the_serial_run() {
+    let (_t0, serial) = case_with(&[], "0.03");
+    let (_t1, dir) = case_with(&[], "0.02");
+    restarted_on_two_is_the_serial_run(&serial, &dir, "0.03/");
 }
 
 /// Runs on `ranks` and returns every rank's error message ("ok" where it finished).
@@ -216,15 +220,117 @@ fn a_decomposition_that_does_not_fit_the_run_is_a_clear_error() {
     assert!(!dir.join("0").exists(), "a refused run wrote a time folder");
 }
 
+/// damBreakCylinder (a mesh obstacle, `forces` on it and `interfaceHeight` gauges) with a
+/// second `forces` object on the domain walls, which carry the whole column's weight from the
+/// first step, so that every rank's particles add to the loads.
+fn cylinder_case(solver: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let (tmp, dir) = copy_case("damBreakCylinder");
+    let cd = dir.join("system/controlDict");
+    let text = fs::read_to_string(&cd).unwrap();
+    let walls = "    wallLoad\n    {\n        type forces;\n        patches (walls);\n        CofR (0.3 0 0.073);\n    }\n\n    cylinderLoad";
+    fs::write(&cd, text.replacen("    cylinderLoad", walls, 1)).unwrap();
+    set_entry(&cd, "writeInterval", "0.01");
+    set_entry(&cd, "endTime", "0.03");
+    set_entry(&dir.join("system/sphDict"), "pressureSolver", solver);
+    (tmp, dir)
+}
+
+/// The loads of `forces` and the heights of `interfaceHeight`, with the probes, as the serial
+/// run writes them: each rank sums its own particles' loads exactly (integers, solver
+/// `load_sums.rs`) and the ranks' sums are added; each gauge point is answered by the rank
+/// that owns it.
 #[test]
-fn a_function_object_the_decomposition_cannot_sample_is_refused_by_name() {
-    let (_t, dir) = copy_case("damBreakCylinder");
-    let e = errors_on(&dir, 2);
-    println!("{e:?}");
-    assert!(e.iter().all(|m| m.contains("system/controlDict")
-        && m.contains("'cylinderLoad' (forces)")
-        && m.contains("-noFunctionObjects")));
-    assert!(!dir.join("0").exists(), "a refused run wrote a time folder");
+fn forces_and_interface_heights_on_two_and_three_ranks_are_the_serial_runs() {
+    for solver in ["{ type wcsph; }", "{ type dfsph; }"] {
+        let (_t0, serial) = cylinder_case(solver);
+        run_solve(&serial, &quiet()).expect("serial run");
+        let want = all_outputs(&serial);
+        let wall = String::from_utf8(want["postProcessing/wallLoad/0/force.dat"].clone()).unwrap();
+        let last: Vec<f64> = wall
+            .lines()
+            .last()
+            .unwrap()
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        // the water, falling and spreading, presses the walls down and the back wall back
+        // (its weight m g is 61 N)
+        println!("{solver}: wall load at t = {} s: {:?} N", last[0], &last[1..4]);
+        assert!(last[2] < -10.0, "the walls' vertical load is {} N", last[2]);
+        assert!(last[1] < -10.0, "the walls' load along the flow is {} N", last[1]);
+        for name in ["cylinderLoad/0/moment.dat", "height/0/height.dat"] {
+            assert!(want.contains_key(&format!("postProcessing/{name}")), "no {name}");
+        }
+        for ranks in [2, 3] {
+            let (_t, dir) = cylinder_case(solver);
+            run_on(&dir, ranks);
+            let diff = differences(&want, &all_outputs(&dir));
+            println!("{solver} on {ranks} ranks: {} files differ", diff.len());
+            assert!(diff.is_empty(), "{ranks} ranks: files differ: {diff:?}");
+        }
+    }
+}
+
+/// `case` at `spacing` with `solver`, written every 0.01 s to `end`.
+fn shortened(
+    case: &str,
+    spacing: &str,
+    solver: &str,
+    end: &str,
+) -> (tempfile::TempDir, std::path::PathBuf) {
+    let (tmp, dir) = copy_case(case);
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "writeInterval", "0.01");
+    set_entry(&cd, "endTime", end);
+    set_entry(&dir.join("system/sphDict"), "particleSpacing", spacing);
+    set_entry(&dir.join("system/sphDict"), "pressureSolver", solver);
+    (tmp, dir)
+}
+
+/// A gate in prescribed motion (damBreakGate) and a box floating in a pool that the dam break
+/// hits (damBreakFloatingBox), with both solvers: every rank holds the moving samples and
+/// steps the floating body alike from the loads summed over the ranks, so the time folders
+/// (the body's state in `uniform/` included), the boundary and solid series, `motion.dat` and
+/// the loads are the serial run's byte for byte.
+#[test]
+fn moving_and_floating_solids_on_two_and_three_ranks_are_the_serial_runs() {
+    for (case, solver) in [
+        ("damBreakGate", "{ type wcsph; }"),
+        ("damBreakFloatingBox", "{ type wcsph; }"),
+        ("damBreakFloatingBox", "{ type dfsph; }"),
+    ] {
+        let (_t0, serial) = shortened(case, "0.008", solver, "0.03");
+        run_solve(&serial, &quiet()).expect("serial run");
+        let want = all_outputs(&serial);
+        let motion = want
+            .keys()
+            .find(|k| k.ends_with("/motion.dat"))
+            .expect("a motion.dat");
+        let rows = String::from_utf8(want[motion].clone()).unwrap();
+        let last = rows.lines().last().unwrap().to_string();
+        println!("{case} {solver}: {} files; {motion}: {last}", want.len());
+        assert!(
+            want.keys().any(|k| k.starts_with("VTK/solids/")),
+            "no solid series"
+        );
+        for ranks in [2, 3] {
+            let (_t, dir) = shortened(case, "0.008", solver, "0.03");
+            run_on(&dir, ranks);
+            let diff = differences(&want, &all_outputs(&dir));
+            println!("  on {ranks} ranks: {} files differ", diff.len());
+            assert!(diff.is_empty(), "{case}, {ranks} ranks: files differ: {diff:?}");
+        }
+    }
+}
+
+/// The floating box stopped at a write time on 3 ranks and restarted on 2 from its folder's
+/// body state: the serial run's files.
+#[test]
+fn a_floating_body_stopped_on_three_ranks_and_restarted_on_two_ends_as_the_serial_run() {
+    let solver = "{ type dfsph; }";
+    let (_t0, serial) = shortened("damBreakFloatingBox", "0.008", solver, "0.03");
+    let (_t1, dir) = shortened("damBreakFloatingBox", "0.008", solver, "0.02");
+    restarted_on_two_is_the_serial_run(&serial, &dir, "0.03/uniform/");
 }
 
 /// SIGTERM on one rank (the batch system's time limit): every rank finishes the same step and

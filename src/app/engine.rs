@@ -4,14 +4,15 @@
 //! probes' values, the write).
 
 use crate::case::Case;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::function_objects as fo;
 use crate::function_objects::FunctionObjects;
 use crate::parallel::distributed::DecomposeError;
 use crate::parallel::distributed::Decomposed;
 use crate::parallel::Comm;
 use crate::particles::ParticleSet;
-use crate::solver::Stepper;
+use crate::math::{Real, Vec3};
+use crate::solver::{SolidLoad, Stepper};
 
 /// The serial stepper, or a rank's part of a decomposed run.
 pub(super) enum Engine<'c> {
@@ -56,13 +57,12 @@ impl<'c> Engine<'c> {
         Ok(())
     }
 
-    /// Samples the function objects (the probes' values shared by the owning ranks).
+    /// Samples the function objects (in a decomposed run every rank together, [`Ranks`]).
     pub(super) fn record(&self, objects: &mut FunctionObjects, t: f64, step: u64) -> Result<()> {
         match self {
-            Engine::Serial(s) => objects.record(s.as_ref(), t, step),
+            Engine::Serial(s) => objects.record(&fo::Whole(s.as_ref()), t, step),
             Engine::Decomposed(d) => {
-                let at = |xs: &[crate::math::Vec3]| d.sample_points(xs);
-                let r = objects.record_with(d.stepper(), Some(&at), t, step);
+                let r = objects.record(&Ranks(d), t, step);
                 crate::parallel::output::agree(d.comm(), r)
             }
         }
@@ -109,20 +109,30 @@ impl<'c> Engine<'c> {
     }
 }
 
+/// A decomposed run's [`fo::Sampler`]: every point answered by the rank that owns it, the
+/// loads summed over the ranks; the same values as the serial run's, bit for bit.
+struct Ranks<'a, 'c>(&'a Decomposed<'c>);
+
+impl fo::Sampler for Ranks<'_, '_> {
+    fn stepper(&self) -> &dyn Stepper {
+        self.0.stepper()
+    }
+    fn values(&self, xs: &[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> {
+        self.0.sample_points(xs)
+    }
+    fn fractions(&self, xs: &[Vec3]) -> Vec<Option<Real>> {
+        self.0.fractions(xs)
+    }
+    fn loads(&self) -> Vec<SolidLoad> {
+        self.0.loads()
+    }
+}
+
 /// What a decomposed run refuses before it starts: a clear error rather than a wrong file.
 pub(super) fn check_decomposable(case: &Case) -> Result<()> {
     let unsupported = |what: &'static str| Err(DecomposeError::Unsupported(what).into());
     if case.control.write_compression {
         return unsupported("writeCompression on in system/controlDict");
-    }
-    if let Some((kind, name)) = fo::parallel_unsupported(case) {
-        return Err(Error::Setup(format!(
-            "{}: function object '{name}' ({kind}) is not supported by the decomposed solver yet: remove it or run with -noFunctionObjects (probes are supported)",
-            case.dir.join("system/controlDict").display()
-        )));
-    }
-    if !case.motions.is_empty() {
-        return unsupported("moving or floating solids");
     }
     Ok(())
 }

@@ -1,5 +1,5 @@
 //! The solids' frames beside the particle series. `VTK/boundary.vtu` holds the boundary samples
-//! at the start (`psi` and the owning `solid`). With solids that move, every write time adds
+//! at the start (`psi` and the owning `solid`; a restart keeps the first run's). With solids that move, every write time adds
 //! a frame to `VTK/boundary.pvd` (the samples where their bodies have moved them) and to one
 //! `VTK/solids/<name>.pvd` per moving obstacle (a folder of their own, so that no obstacle's
 //! name meets the particle, boundary or water-surface series): its surface (a box's twelve triangles or the
@@ -38,6 +38,14 @@ pub(super) struct SolidFrames {
 }
 
 impl SolidFrames {
+    /// No frames: a rank of a decomposed run other than the first, which writes them.
+    pub(super) fn none() -> Self {
+        Self {
+            boundary: None,
+            surfaces: Vec::new(),
+        }
+    }
+
     /// Writes `VTK/boundary.vtu` and opens the series of the moving solids: new ones, or, at
     /// a restart from `time`, the existing ones with their frames up to `time`.
     pub(super) fn open(
@@ -59,8 +67,10 @@ impl SolidFrames {
         time: f64,
     ) -> Result<Self> {
         let vtk = case.dir.join("VTK");
-        if let Some(b) = whole {
-            write_boundary(&vtk.join("boundary.vtu"), b)?;
+        // a restart keeps the first run's start frame (moving samples stand elsewhere now)
+        let start_frame = vtk.join("boundary.vtu");
+        if let Some(b) = whole.filter(|_| !restarted || !start_frame.exists()) {
+            write_boundary(&start_frame, b)?;
         }
         let mut frames = Self {
             boundary: None,

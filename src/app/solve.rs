@@ -5,6 +5,7 @@
 use super::engine::{agree, agree_on, check_decomposable, share, Engine};
 use super::progress::Progress;
 use super::solid_frames::SolidFrames;
+use crate::solver::Stepper;
 use super::start::{folder_writer, speed_origin, start_state, tidy, Start};
 pub use super::summary::SolveSummary;
 use crate::case::control::{Control, StopAt, WriteControl};
@@ -226,6 +227,20 @@ struct Run<'c> {
     speed_origin: String,
 }
 
+/// The floating bodies' states in the start folder `start_name`, by name.
+fn rigid_start_states(
+    case: &Case,
+    setup: &crate::solver::Setup,
+    start_name: &str,
+) -> Result<Vec<(String, crate::solver::motion::rigid_body::RigidState)>> {
+    let folder = case.dir.join(start_name);
+    let mut out = Vec::new();
+    for m in setup.motions.iter().filter(|m| m.law.rigid_body().is_some()) {
+        out.push((m.name.clone(), tf::rigid_bodies::read_state(&folder, &m.name)?));
+    }
+    Ok(out)
+}
+
 fn solve_case(case: &Case, opts: &SolveOptions, comm: Option<&dyn Comm>) -> Result<SolveSummary> {
     let mut run = Run::open(case, opts, comm)?;
     let stopped = run.time_loop(opts)?;
@@ -254,11 +269,32 @@ impl<'c> Run<'c> {
         let particles = std::mem::take(&mut start.particles);
         let n = particles.len();
         set_stage(Stage::SolverBuffers, n);
+        // a restart's floating bodies where its folder has them
+        let rigid = match start.restarted && !case.motions.is_empty() {
+            true => agree_on(comm, rigid_start_states(case, &setup, &start.name))?,
+            false => Vec::new(),
+        };
+        // the bodies set, then the solids in prescribed motion placed where their laws have
+        // them at the start time, before the first compute
+        let time = start.time;
+        let prepare = |s: &mut dyn Stepper| {
+            if let Some(m) = s.moving_solids_mut() {
+                for (name, st) in &rigid {
+                    m.set_rigid_state(name, *st);
+                }
+            }
+            s.place_solids(time);
+        };
         let mut engine = match comm {
-            None => Engine::Serial(try_new_stepper(setup.clone(), particles)?),
+            None => {
+                let mut s = try_new_stepper(setup.clone(), particles)?;
+                prepare(s.as_mut());
+                Engine::Serial(s)
+            }
             Some(c) => {
                 let mine = share(particles, c.rank(), c.size());
-                Engine::Decomposed(Box::new(Decomposed::new(c, setup.clone(), mine)?))
+                let d = Decomposed::new_with(c, setup.clone(), mine, prepare)?;
+                Engine::Decomposed(Box::new(d))
             }
         };
         set_stage(Stage::Writing, n);
@@ -279,10 +315,7 @@ impl<'c> Run<'c> {
             )),
         });
         let writer = agree(&engine, writer)?;
-        let objects = match rank {
-            0 => FunctionObjects::open(case, &start.name),
-            _ => Ok(FunctionObjects::ghost(case)),
-        };
+        let objects = FunctionObjects::open_on(case, &start.name, rank == 0);
         let objects = agree(&engine, objects)?;
         if rank == 0 {
             for w in fo::probes::location_warnings(case) {
@@ -299,29 +332,18 @@ impl<'c> Run<'c> {
         } = start;
         let frames = match &mut engine {
             Engine::Serial(stepper) => {
-                if let (true, Some(m)) = (restarted, stepper.moving_solids_mut()) {
-                    // the floating bodies where the start folder has them
-                    let names: Vec<String> =
-                        m.rigid_states().iter().map(|r| r.0.to_string()).collect();
-                    for name in names {
-                        let st = tf::rigid_bodies::read_state(&case.dir.join(&start_name), &name)?;
-                        m.set_rigid_state(&name, st);
-                    }
-                }
-                // the solids in prescribed motion where their laws have them at the start time
-                stepper.place_solids(time);
                 let frames = SolidFrames::open(case, stepper.as_ref(), restarted, time)?;
                 set_stage(Stage::Stepping, n);
                 stepper.compute();
                 Ok(frames)
             }
-            // no solid moves (check_decomposable); rank 0 writes the whole boundary once
+            // rank 0 writes the whole boundary once and the moving solids' frames
             Engine::Decomposed(d) => match rank {
                 0 => {
                     let whole = d.take_whole_boundary();
                     SolidFrames::open_with(case, d.stepper(), whole.as_ref(), restarted, time)
                 }
-                _ => SolidFrames::open_with(case, d.stepper(), None, restarted, time),
+                _ => Ok(SolidFrames::none()),
             },
         };
         let solid_frames = agree(&engine, frames)?;

@@ -8,7 +8,7 @@ use crate::case::Case;
 use crate::error::Result;
 use crate::io::IoError;
 use crate::math::Vec3;
-use crate::solver::Stepper;
+use crate::solver::SolidLoad;
 use std::io::Write;
 use std::path::Path;
 
@@ -23,8 +23,9 @@ pub(super) struct ForceFiles {
 }
 
 impl ForceFiles {
-    /// Creates `force.dat` and `moment.dat` in `dir`, each with its header.
-    pub(super) fn open(case: &Case, fo: &Forces, dir: &Path) -> Result<Self> {
+    /// Creates `force.dat` and `moment.dat` in `dir`, each with its header (files that keep
+    /// nothing unless `writes`).
+    pub(super) fn open(case: &Case, fo: &Forces, dir: &Path, writes: bool) -> Result<Self> {
         let solids = fo
             .patches
             .iter()
@@ -38,7 +39,7 @@ impl ForceFiles {
             .collect();
         let open = |file: &str, what: &str| -> Result<RecordFile> {
             let path = dir.join(file);
-            let mut w = RecordFile::create(&path)?;
+            let mut w = RecordFile::create_or_discard(&path, writes)?;
             let c = fo.cofr;
             writeln!(
                 w,
@@ -60,16 +61,21 @@ impl ForceFiles {
         })
     }
 
-    /// A row of each file at step `step`, when it is a sampling step and the solver sums loads.
+    /// Whether step `step` is one of its sampling steps.
+    pub(super) fn samples_at(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every)
+    }
+
+    /// A row of each file at step `step`, when it is a sampling step and the solver sums
+    /// `loads` (those of every solid over the whole domain).
     pub(super) fn sample(
         &mut self,
-        stepper: &dyn Stepper,
+        loads: &[SolidLoad],
         t: f64,
         step: u64,
         prec: usize,
     ) -> std::io::Result<()> {
-        let loads = stepper.loads();
-        if !step.is_multiple_of(self.every) || loads.is_empty() {
+        if !self.samples_at(step) || loads.is_empty() {
             return Ok(());
         }
         // the moment about CofR from the moments about the origin: M_c = M_0 − c × F

@@ -2,13 +2,13 @@
 //! above fixed locations, `height.dat` with a row per sampled step.
 
 use super::record_file::RecordFile;
+use super::Sampler;
 use crate::case::control::InterfaceHeight;
 use crate::case::time_name::format_g;
 use crate::case::Case;
 use crate::error::Result;
 use crate::io::IoError;
 use crate::math::{Real, Vec3};
-use crate::solver::Stepper;
 use std::io::Write;
 use std::path::Path;
 
@@ -52,15 +52,17 @@ pub(super) fn vertical_extent(case: &Case) -> (Vec3, Real, Real) {
 }
 
 impl HeightFile {
-    /// Creates `height.dat` in `dir` with its header; `extent` is [`vertical_extent`].
+    /// Creates `height.dat` in `dir` with its header (a file that keeps nothing unless
+    /// `writes`); `extent` is [`vertical_extent`].
     pub(super) fn open(
         case: &Case,
         fo: &InterfaceHeight,
         dir: &Path,
         (up, floor, top): (Vec3, Real, Real),
+        writes: bool,
     ) -> Result<Self> {
         let path = dir.join("height.dat");
-        let mut w = RecordFile::create(&path)?;
+        let mut w = RecordFile::create_or_discard(&path, writes)?;
         let io = |e| IoError::os(&path, e);
         writeln!(
             w,
@@ -86,10 +88,23 @@ impl HeightFile {
         })
     }
 
-    /// A row at step `step`, when it is a sampling step.
+    /// Points on each location's line.
+    fn line_len(&self) -> usize {
+        ((self.top - self.floor) / self.ds).ceil() as usize
+    }
+
+    /// The points along the vertical line through location `x0`, floor to top, `ds` apart.
+    fn line(&self, x0: &Vec3) -> impl Iterator<Item = Vec3> + '_ {
+        let h0 = x0.dot(&self.up);
+        let base = x0 - self.up * (h0 - self.floor);
+        (0..self.line_len()).map(move |k| base + self.up * ((k as Real + 0.5) * self.ds))
+    }
+
+    /// A row at step `step`, when it is a sampling step (collective in a decomposed run,
+    /// [`Sampler`]: every location's line in one call).
     pub(super) fn sample(
         &mut self,
-        stepper: &dyn Stepper,
+        at: &dyn Sampler,
         t: f64,
         step: u64,
         prec: usize,
@@ -97,18 +112,18 @@ impl HeightFile {
         if !step.is_multiple_of(self.every) {
             return Ok(());
         }
+        let points: Vec<Vec3> = self.locations.iter().flat_map(|x| self.line(x)).collect();
+        let fractions = at.fractions(&points);
+        let n = self.line_len();
         write!(self.w, "{:>16}", format_g(t, 12))?;
-        for x0 in &self.locations {
+        for (k, x0) in self.locations.iter().enumerate() {
+            let line = &fractions[k * n..(k + 1) * n];
             let h0 = x0.dot(&self.up);
-            let base = x0 - self.up * (h0 - self.floor);
-            let n = ((self.top - self.floor) / self.ds).ceil() as usize;
-            let mut hb = 0.0f64;
-            for k in 0..n {
-                let x = base + self.up * ((k as Real + 0.5) * self.ds);
-                // a solid counts as filled: the line's "interface" is the top of the water
-                // or of the solid beneath it, whichever is higher
-                hb += stepper.fraction(&x).unwrap_or(1.0) as f64 * self.ds as f64;
-            }
+            // a solid counts as filled: the line's "interface" is the top of the water or of
+            // the solid beneath it, whichever is higher
+            let hb = line.iter().fold(0.0f64, |hb, f| {
+                hb + f.unwrap_or(1.0) as f64 * self.ds as f64
+            });
             let hl = hb - (h0 - self.floor) as f64;
             write!(
                 self.w,

@@ -13,7 +13,8 @@ mod record_file;
 use crate::case::Case;
 use crate::error::Result;
 use crate::io::IoError;
-use crate::solver::Stepper;
+use crate::math::{Real, Vec3};
+use crate::solver::{SolidLoad, Stepper};
 use forces::ForceFiles;
 use interface_height::HeightFile;
 use motion::MotionFile;
@@ -21,6 +22,39 @@ use probes::ProbeSet;
 use record_file::RecordFile;
 use std::fs;
 use std::path::PathBuf;
+
+/// What the function objects read from the system at a sampling step: the serial stepper
+/// itself, or in a decomposed run every rank together (each method is then collective: every
+/// rank calls it with the same arguments, in the same order, and gets the same answer).
+pub trait Sampler {
+    /// The stepper (a decomposed rank's, over its window: what every rank holds alike, such as
+    /// the moving solids' state).
+    fn stepper(&self) -> &dyn Stepper;
+    /// `(p, U, ρ)` at the points, `None` where dry ([`Stepper::sample`]).
+    fn values(&self, xs: &[Vec3]) -> Vec<Option<(Real, Vec3, Real)>>;
+    /// The fluid fraction at the points, `None` inside a solid ([`Stepper::fraction`]).
+    fn fractions(&self, xs: &[Vec3]) -> Vec<Option<Real>>;
+    /// The loads on every solid from the whole fluid ([`Stepper::loads`]).
+    fn loads(&self) -> Vec<SolidLoad>;
+}
+
+/// The serial run's [`Sampler`]: the stepper, which holds every particle.
+pub struct Whole<'a>(pub &'a dyn Stepper);
+
+impl Sampler for Whole<'_> {
+    fn stepper(&self) -> &dyn Stepper {
+        self.0
+    }
+    fn values(&self, xs: &[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> {
+        xs.iter().map(|x| self.0.sample(x)).collect()
+    }
+    fn fractions(&self, xs: &[Vec3]) -> Vec<Option<Real>> {
+        xs.iter().map(|x| self.0.fraction(x)).collect()
+    }
+    fn loads(&self) -> Vec<SolidLoad> {
+        self.0.loads().to_vec()
+    }
+}
 
 /// Every function object of a run with its open files.
 pub struct FunctionObjects {
@@ -33,10 +67,12 @@ pub struct FunctionObjects {
     precision: usize,
 }
 
-/// `postProcessing/<name>/<startTime>/`, created.
-fn function_dir(case: &Case, name: &str, start_name: &str) -> Result<PathBuf> {
+/// `postProcessing/<name>/<startTime>/`, created when `writes`.
+fn function_dir(case: &Case, name: &str, start_name: &str, writes: bool) -> Result<PathBuf> {
     let dir = case.dir.join("postProcessing").join(name).join(start_name);
-    fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+    if writes {
+        fs::create_dir_all(&dir).map_err(|e| IoError::os(&dir, e))?;
+    }
     Ok(dir)
 }
 
@@ -44,29 +80,32 @@ impl FunctionObjects {
     /// Opens the files of every function object of the case for a run starting at the time
     /// folder `start_name`. Until the first write time they stay under temporary names.
     pub fn open(case: &Case, start_name: &str) -> Result<Self> {
+        Self::open_on(case, start_name, true)
+    }
+
+    /// [`FunctionObjects::open`] on a rank of a decomposed run: the first rank (`writes`)
+    /// writes the files; the others sample alike, since the sampling is collective, into files
+    /// that keep nothing.
+    pub fn open_on(case: &Case, start_name: &str, writes: bool) -> Result<Self> {
         let c = &case.control;
+        let dir = |name: &str| function_dir(case, name, start_name, writes);
         let mut probes = Vec::new();
         for pr in &c.probes {
-            probes.push(ProbeSet::open(
-                pr,
-                &function_dir(case, &pr.name, start_name)?,
-            )?);
+            probes.push(ProbeSet::open(pr, &dir(&pr.name)?, writes)?);
         }
         let mut forces = Vec::new();
         for fo in &c.forces {
-            let dir = function_dir(case, &fo.name, start_name)?;
-            forces.push(ForceFiles::open(case, fo, &dir)?);
+            forces.push(ForceFiles::open(case, fo, &dir(&fo.name)?, writes)?);
         }
         let extent = interface_height::vertical_extent(case);
         let mut heights = Vec::new();
         for fo in &c.heights {
-            let dir = function_dir(case, &fo.name, start_name)?;
-            heights.push(HeightFile::open(case, fo, &dir, extent)?);
+            heights.push(HeightFile::open(case, fo, &dir(&fo.name)?, extent, writes)?);
         }
         let mut motions = Vec::new();
         for (k, m) in case.motions.iter().enumerate() {
-            let dir = function_dir(case, &m.name, start_name)?;
-            motions.push(MotionFile::open(k, &m.name, m.law.name(), &dir)?);
+            let law = m.law.name();
+            motions.push(MotionFile::open(k, &m.name, law, &dir(&m.name)?, writes)?);
         }
         Ok(Self {
             root: case.dir.join("postProcessing"),
@@ -78,68 +117,39 @@ impl FunctionObjects {
         })
     }
 
-    /// The function objects of a rank of a decomposed run other than the first: the probes'
-    /// points without files (the rank takes part in their sampling), nothing else (the
-    /// decomposed run refuses the other function objects, [`parallel_unsupported`]).
-    pub fn ghost(case: &Case) -> Self {
-        Self {
-            root: case.dir.join("postProcessing"),
-            probes: case.control.probes.iter().map(ProbeSet::ghost).collect(),
-            forces: Vec::new(),
-            heights: Vec::new(),
-            motions: Vec::new(),
-            precision: case.control.write_precision,
-        }
-    }
-
-    fn sample(
-        &mut self,
-        stepper: &dyn Stepper,
-        at: Option<&probes::PointValues>,
-        t: f64,
-        step: u64,
-    ) -> std::io::Result<()> {
+    fn sample(&mut self, at: &dyn Sampler, t: f64, step: u64) -> std::io::Result<()> {
         let prec = self.precision;
-        let serial = probes::stepper_values(stepper);
-        let at = at.unwrap_or(&serial);
-        // every probe set is sampled (a decomposed run's sampling is collective) before an
-        // error is returned
+        // every function object is sampled (a decomposed run's sampling is collective) before
+        // an error is returned
         let mut first_error = None;
-        for p in &mut self.probes {
-            if let Err(e) = p.sample(at, t, step, prec) {
+        let mut keep = |r: std::io::Result<()>| {
+            if let Err(e) = r {
                 first_error.get_or_insert(e);
             }
-        }
-        if let Some(e) = first_error {
-            return Err(e);
+        };
+        for p in &mut self.probes {
+            keep(p.sample(at, t, step, prec));
         }
         for h in &mut self.heights {
-            h.sample(stepper, t, step, prec)?;
+            keep(h.sample(at, t, step, prec));
         }
-        for f in &mut self.forces {
-            f.sample(stepper, t, step, prec)?;
+        if self.forces.iter().any(|f| f.samples_at(step)) {
+            let loads = at.loads();
+            for f in &mut self.forces {
+                keep(f.sample(&loads, t, step, prec));
+            }
         }
         for m in &mut self.motions {
-            m.sample(stepper, t, prec)?;
+            keep(m.sample(at.stepper(), t, prec));
         }
-        Ok(())
+        first_error.map_or(Ok(()), Err)
     }
 
-    /// Samples at step `step` (rows in memory; to the files once they pass a MiB).
-    pub fn record(&mut self, stepper: &dyn Stepper, t: f64, step: u64) -> Result<()> {
-        self.record_with(stepper, None, t, step)
-    }
-
-    /// [`FunctionObjects::record`] with the probes' values from `at` (a decomposed run's).
-    pub fn record_with(
-        &mut self,
-        stepper: &dyn Stepper,
-        at: Option<&probes::PointValues>,
-        t: f64,
-        step: u64,
-    ) -> Result<()> {
+    /// Samples at step `step` (rows in memory; to the files once they pass a MiB), from the
+    /// serial stepper or a decomposed run's ranks ([`Sampler`]).
+    pub fn record(&mut self, at: &dyn Sampler, t: f64, step: u64) -> Result<()> {
         // rows go to memory first: only a commit touches the disk
-        self.sample(stepper, at, t, step)
+        self.sample(at, t, step)
             .map_err(|e| IoError::os(&self.root, e))?;
         self.each(RecordFile::commit_if_large)
     }
@@ -165,20 +175,6 @@ impl FunctionObjects {
         }
         Ok(())
     }
-}
-
-/// The first function object a decomposed run cannot sample yet (forces, interface heights),
-/// as `(type, name)`.
-pub fn parallel_unsupported(case: &Case) -> Option<(&'static str, String)> {
-    let c = &case.control;
-    c.forces
-        .first()
-        .map(|f| ("forces", f.name.clone()))
-        .or_else(|| {
-            c.heights
-                .first()
-                .map(|h| ("interfaceHeight", h.name.clone()))
-        })
 }
 
 /// Removes the unpublished files of killed runs' function objects

@@ -22,10 +22,16 @@ pub(super) struct MotionFile {
 
 impl MotionFile {
     /// Creates `motion.dat` in `dir` with its header, for moving body `body` named `name`,
-    /// whose law is `law`.
-    pub(super) fn open(body: usize, name: &str, law: &str, dir: &Path) -> Result<Self> {
+    /// whose law is `law` (a file that keeps nothing unless `writes`).
+    pub(super) fn open(
+        body: usize,
+        name: &str,
+        law: &str,
+        dir: &Path,
+        writes: bool,
+    ) -> Result<Self> {
         let path = dir.join("motion.dat");
-        let mut w = RecordFile::create(&path)?;
+        let mut w = RecordFile::create_or_discard(&path, writes)?;
         let cols = [
             "Time", "x", "y", "z", "qw", "qx", "qy", "qz", "Ux", "Uy", "Uz", "wx", "wy", "wz",
         ];

@@ -2,6 +2,7 @@
 //! field and a row per sampled step.
 
 use super::record_file::RecordFile;
+use super::Sampler;
 use crate::case::control::Probes;
 use crate::case::time_name::format_g;
 use crate::case::Case;
@@ -9,21 +10,8 @@ use crate::error::Result;
 use crate::geometry::Solid;
 use crate::io::IoError;
 use crate::math::{Real, Vec3};
-use crate::solver::Stepper;
 use std::io::Write;
 use std::path::Path;
-
-/// The values `(p, U, ρ)` at points (`None` where dry): the stepper's kernel interpolation,
-/// or in a decomposed run the owning ranks' values shared with all
-/// ([`crate::parallel::distributed::Decomposed::sample_points`]).
-pub type PointValues<'a> = dyn Fn(&[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> + 'a;
-
-/// The serial run's [`PointValues`]: the stepper's interpolation at each point.
-pub fn stepper_values(
-    stepper: &dyn Stepper,
-) -> impl Fn(&[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> + '_ {
-    move |xs| xs.iter().map(|x| stepper.sample(x)).collect()
-}
 
 /// One `probes` function object: its points, its sampling interval in steps and one file per
 /// field.
@@ -34,12 +22,13 @@ pub(super) struct ProbeSet {
 }
 
 impl ProbeSet {
-    /// Creates the files in `dir`, each with its header.
-    pub(super) fn open(pr: &Probes, dir: &Path) -> Result<Self> {
+    /// Creates the files in `dir`, each with its header (files that keep nothing unless
+    /// `writes`, [`RecordFile::create_or_discard`]).
+    pub(super) fn open(pr: &Probes, dir: &Path, writes: bool) -> Result<Self> {
         let mut files = Vec::new();
         for f in &pr.fields {
             let path = dir.join(f);
-            let mut w = RecordFile::create(&path)?;
+            let mut w = RecordFile::create_or_discard(&path, writes)?;
             let io = |e| IoError::os(&path, e);
             for (k, x) in pr.locations.iter().enumerate() {
                 writeln!(w, "# Probe {k} ({} {} {})", x.x, x.y, x.z).map_err(io)?;
@@ -58,21 +47,11 @@ impl ProbeSet {
         })
     }
 
-    /// Points without files: a rank of a decomposed run other than the first, which takes part
-    /// in the sampling ([`PointValues`]) while the first rank writes the rows.
-    pub(super) fn ghost(pr: &Probes) -> Self {
-        Self {
-            locations: pr.locations.clone(),
-            every: pr.every,
-            files: Vec::new(),
-        }
-    }
-
-    /// A row per field at step `step`, when it is a sampling step; `at` gives the values at
-    /// the points.
+    /// A row per field at step `step`, when it is a sampling step (collective in a decomposed
+    /// run, [`Sampler`]).
     pub(super) fn sample(
         &mut self,
-        at: &PointValues,
+        at: &dyn Sampler,
         t: f64,
         step: u64,
         prec: usize,
@@ -80,7 +59,8 @@ impl ProbeSet {
         if !step.is_multiple_of(self.every) {
             return Ok(());
         }
-        let vals: Vec<_> = at(&self.locations)
+        let vals: Vec<_> = at
+            .values(&self.locations)
             .into_iter()
             // a dry point (in air) reads nan, distinct from a wet point at p = 0
             .map(|v| v.unwrap_or((Real::NAN, Vec3::repeat(Real::NAN), Real::NAN)))

@@ -11,11 +11,13 @@ use std::path::{Path, PathBuf};
 /// limit) is cut back to the last whole row. A new run writes to `.NAME.tmp` and renames it
 /// onto `NAME` at its first write time, so a run that fails before that keeps the previous
 /// run's history; a run that ends or is killed later loses at most the rows since its last
-/// write time, as its time folders do.
+/// write time, as its time folders do. A rank of a decomposed run other than the first samples
+/// into a file that keeps nothing ([`RecordFile::create_or_discard`]): it takes part in the
+/// collective sampling, the first rank writes.
 pub(super) struct RecordFile {
     pub(super) path: PathBuf,
     tmp: PathBuf,
-    file: fs::File,
+    file: Option<fs::File>,
     rows: Vec<u8>,
     written: u64,
     published: bool,
@@ -28,26 +30,45 @@ impl RecordFile {
         Ok(Self {
             path: path.to_path_buf(),
             tmp,
-            file,
+            file: Some(file),
             rows: Vec::new(),
             written: 0,
             published: false,
         })
     }
 
+    /// `create` when `writes`, else a file that keeps nothing and touches no disk.
+    pub(super) fn create_or_discard(path: &Path, writes: bool) -> Result<Self> {
+        if writes {
+            return Self::create(path);
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            tmp: PathBuf::new(),
+            file: None,
+            rows: Vec::new(),
+            written: 0,
+            published: true,
+        })
+    }
+
     /// Moves the collected rows to the file; the first call also publishes it.
     pub(super) fn commit(&mut self) -> std::io::Result<()> {
+        let Some(file) = self.file.as_mut() else {
+            self.rows.clear();
+            return Ok(());
+        };
         if !self.rows.is_empty() {
-            if let Err(e) = self.file.write_all(&self.rows) {
+            if let Err(e) = file.write_all(&self.rows) {
                 // a partial row would read as a corrupt record: cut back to the last whole one
-                let _ = self.file.set_len(self.written);
+                let _ = file.set_len(self.written);
                 return Err(e);
             }
             self.written += self.rows.len() as u64;
             self.rows.clear();
         }
         if !self.published {
-            self.file.sync_all()?;
+            file.sync_all()?;
             crate::io::rename(&self.tmp, &self.path)?;
             self.published = true;
         }
@@ -56,7 +77,9 @@ impl RecordFile {
 
     /// Commits once the rows collected pass a MiB (a long interval between write times).
     pub(super) fn commit_if_large(&mut self) -> std::io::Result<()> {
-        if self.published && self.rows.len() > 1 << 20 {
+        if self.file.is_none() {
+            self.rows.clear();
+        } else if self.published && self.rows.len() > 1 << 20 {
             self.commit()?;
         }
         Ok(())

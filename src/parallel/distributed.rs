@@ -7,6 +7,7 @@ use crate::memory::AllocError;
 use crate::neighbors::CellGrid;
 use crate::particles::ParticleSet;
 use crate::solver::boundary::particles_akinci2012::BoundaryParticles;
+use crate::solver::load_sums::LoadRegion;
 use crate::solver::Halo;
 use crate::solver::{try_new_stepper, Setup, SolverError, Stepper};
 
@@ -87,9 +88,21 @@ impl<'c> Decomposed<'c> {
         setup: Setup,
         particles: ParticleSet,
     ) -> Result<Self, DecomposeError> {
-        if !setup.motions.is_empty() {
-            return Err(DecomposeError::Unsupported("moving or floating solids"));
-        }
+        Self::new_with(comm, setup, particles, |_| {})
+    }
+
+    /// [`Decomposed::new`], with `prepare` applied to the window's stepper before its first
+    /// `compute`: the moving solids placed at the start time (and a restart's floating bodies
+    /// set to their state first), on every rank alike. Every rank holds every boundary sample
+    /// when a solid moves (the samples are placed from the whole set each step), so the
+    /// bodies' states, poses and speeds are the same on every rank; their loads are summed over
+    /// the ranks ([`crate::solver::Halo::sum_loads`]).
+    pub fn new_with(
+        comm: &'c dyn Comm,
+        setup: Setup,
+        particles: ParticleSet,
+        prepare: impl FnOnce(&mut dyn Stepper),
+    ) -> Result<Self, DecomposeError> {
         let h = setup.h;
         let pad = Vec3::repeat(h);
         let lattice = CellGrid::new(
@@ -120,12 +133,14 @@ impl<'c> Decomposed<'c> {
         }
         let cells: Vec<[usize; 3]> = particles.x.iter().map(|x| lattice.coords(x)).collect();
         let boxes = rcb::bisect(comm, full, &cells);
-        let (window, _) = exchange(comm, &lattice, &boxes, &particles, None, implicit);
+        let mut window = particles;
+        exchange(comm, &boxes, &mut window, &cells, implicit);
         let reach = boundary_reach(&lattice, &boxes[comm.rank()]);
         let mut whole = None;
         let mut stepper = agree(
             comm,
             try_new_stepper(setup, window).and_then(|mut s| {
+                prepare(s.as_mut());
                 if comm.rank() == 0 {
                     whole = s.boundary().cloned(); // for `VTK/boundary.vtu`, written once
                 }
@@ -133,6 +148,7 @@ impl<'c> Decomposed<'c> {
                 Ok(s)
             }),
         )?;
+        stepper.set_load_region(Some(own_region(&lattice, &boxes[comm.rank()])));
         stepper.compute();
         let mut d = Self {
             comm,
@@ -200,10 +216,9 @@ impl<'c> Decomposed<'c> {
             v = v.max(ps.v[i].norm_squared());
             a = a.max(acc[i].norm_squared());
         }
-        (
-            self.comm.max_f64((v as f64).sqrt()),
-            self.comm.max_f64((a as f64).sqrt()),
-        )
+        // the moving walls' speed: the same on every rank (each holds every moving sample)
+        let v = (v as f64).sqrt().max(self.stepper.solid_speed());
+        (self.comm.max_f64(v), self.comm.max_f64((a as f64).sqrt()))
     }
 
     /// Integrates by `dt` to `time` ([`Stepper::advance`] over the window), exchanges the owned
@@ -216,9 +231,10 @@ impl<'c> Decomposed<'c> {
             lists: &self.lists,
         };
         agree(self.comm, self.stepper.advance_with(dt, step, time, &halo))?;
+        // the owned particles, in place: the halo's states of this step are dropped
+        retain(self.stepper.particles_mut(), &self.owned);
         let ps = self.stepper.particles();
-        let mine = select(ps, &self.owned, self.implicit);
-        let cells: Vec<[usize; 3]> = mine.x.iter().map(|x| self.lattice.coords(x)).collect();
+        let cells: Vec<[usize; 3]> = ps.x.iter().map(|x| self.lattice.coords(x)).collect();
         let now = self.imbalance(&cells);
         if now > REBALANCE_IMBALANCE.max(self.balanced + 0.05) {
             self.boxes = rcb::bisect(self.comm, self.full, &cells);
@@ -226,17 +242,10 @@ impl<'c> Decomposed<'c> {
             self.balanced = self.imbalance(&cells);
             let reach = boundary_reach(&self.lattice, &self.boxes[self.comm.rank()]);
             agree(self.comm, self.stepper.restrict_boundary(reach.0, reach.1))?;
+            self.count_own_loads();
         }
-        let (window, sent) = exchange(
-            self.comm,
-            &self.lattice,
-            &self.boxes,
-            &mine,
-            Some(&cells),
-            self.implicit,
-        );
-        self.sent += sent;
-        *self.stepper.particles_mut() = window;
+        let ps = self.stepper.particles_mut();
+        self.sent += exchange(self.comm, &self.boxes, ps, &cells, self.implicit);
         self.stepper.compute();
         self.mark_owned();
         Ok(())
@@ -264,10 +273,36 @@ impl<'c> Decomposed<'c> {
     }
 
     /// The values `(p, U, ρ)` at the points `xs` (`None` where dry), as the serial stepper
-    /// interpolates them: each point is answered by the rank whose box holds its cell (its
-    /// window holds every particle within a support of the point) and shared with all ranks.
-    /// Collective: every rank calls it with the same points.
+    /// interpolates them ([`Decomposed::answered`]). Collective.
     pub fn sample_points(&self, xs: &[Vec3]) -> Vec<Option<(Real, Vec3, Real)>> {
+        self.answered(xs, |x| {
+            self.stepper
+                .sample(x)
+                .map(|(p, u, rho)| vec![p, u.x, u.y, u.z, rho])
+        })
+        .into_iter()
+        .map(|v| v.map(|v| (v[0], Vec3::new(v[1], v[2], v[3]), v[4])))
+        .collect()
+    }
+
+    /// The fluid fractions at the points `xs` (`None` inside a solid), as the serial stepper
+    /// interpolates them ([`Decomposed::answered`]). Collective.
+    pub fn fractions(&self, xs: &[Vec3]) -> Vec<Option<Real>> {
+        self.answered(xs, |x| self.stepper.fraction(x).map(|f| vec![f]))
+        .into_iter()
+        .map(|v| v.map(|v| v[0]))
+        .collect()
+    }
+
+    /// `answer` at each point of `xs`, given by the rank whose box holds the point's cell (its
+    /// window holds every particle and sample within a support of the point, in the canonical
+    /// order, so the answer is the serial run's) and shared with all ranks. Collective: every
+    /// rank calls it with the same points.
+    fn answered(
+        &self,
+        xs: &[Vec3],
+        answer: impl Fn(&Vec3) -> Option<Vec<Real>>,
+    ) -> Vec<Option<Vec<Real>>> {
         let mine = self.boxes[self.comm.rank()];
         let mut msg = Vec::new();
         for (k, x) in xs.iter().enumerate() {
@@ -275,11 +310,11 @@ impl<'c> Decomposed<'c> {
                 continue;
             }
             msg.extend_from_slice(&(k as u32).to_le_bytes());
-            match self.stepper.sample(x) {
-                Some((p, u, rho)) => {
-                    msg.push(1);
-                    for v in [p, u.x, u.y, u.z, rho] {
-                        msg.extend_from_slice(&v.to_le_bytes());
+            match answer(x) {
+                Some(v) => {
+                    msg.push(v.len() as u8);
+                    for r in v {
+                        msg.extend_from_slice(&r.to_le_bytes());
                     }
                 }
                 None => msg.push(0),
@@ -292,19 +327,30 @@ impl<'c> Decomposed<'c> {
             let real = |o: usize| Real::from_le_bytes(b[o..o + 4].try_into().expect("4 bytes"));
             while at < b.len() {
                 let k = u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes")) as usize;
+                let len = b[at + 4] as usize;
                 at += 5;
-                if b[at - 1] == 1 {
-                    let v = (
-                        real(at),
-                        Vec3::new(real(at + 4), real(at + 8), real(at + 12)),
-                        real(at + 16),
-                    );
-                    out[k] = Some(v);
-                    at += 20;
+                if len > 0 {
+                    out[k] = Some((0..len).map(|q| real(at + 4 * q)).collect());
+                    at += 4 * len;
                 }
             }
         }
         out
+    }
+
+    /// The loads on every solid from the whole fluid: each rank's exact integer sums over the
+    /// particles it owns ([`crate::solver::load_sums`]), added over the ranks, so the serial
+    /// run's bit for bit. Collective.
+    pub fn loads(&self) -> Vec<crate::solver::SolidLoad> {
+        let mut sums = self.stepper.loads_fixed().to_vec();
+        sum_fixed(self.comm, &mut sums);
+        crate::solver::solid_loads(&sums)
+    }
+
+    /// Makes the stepper count the loads of the particles in this rank's box.
+    fn count_own_loads(&mut self) {
+        let region = own_region(&self.lattice, &self.boxes[self.comm.rank()]);
+        self.stepper.set_load_region(Some(region));
     }
 
     /// Every boundary sample of the case, as the serial stepper holds them (same cells, same
@@ -405,52 +451,61 @@ fn select(ps: &ParticleSet, keep: &[bool], implicit: bool) -> ParticleSet {
     out
 }
 
-/// Sends each of `mine` (this rank's owned particles, their lattice cells `cells` when known)
-/// to every rank whose window holds its cell; returns this rank's new window (unsorted: the
-/// stepper sorts it into the canonical order) and the bytes sent to other ranks.
+/// Keeps the particles of `ps` where `keep` is set, in their order (in place).
+fn retain(ps: &mut ParticleSet, keep: &[bool]) {
+    fn keep_in<T>(v: &mut Vec<T>, keep: &[bool]) {
+        let mut k = keep.iter();
+        v.retain(|_| *k.next().expect("one flag per particle"));
+    }
+    keep_in(&mut ps.x, keep);
+    keep_in(&mut ps.v, keep);
+    keep_in(&mut ps.rho, keep);
+    keep_in(&mut ps.p, keep);
+    keep_in(&mut ps.id, keep);
+    if !ps.kappa.is_empty() {
+        keep_in(&mut ps.kappa, keep);
+        keep_in(&mut ps.kappa_v, keep);
+    }
+}
+
+/// Turns `ps`, this rank's particles (their lattice cells `cells`), into its new window, in
+/// place: sends each particle to every other rank whose window holds its cell, keeps those its
+/// own window holds (after a step: all it owned, since a particle moves less than a cell; at
+/// the start or after a rebalance some go) and appends what the other ranks sent. Returns the
+/// bytes sent. The window is unsorted: the stepper sorts it into the canonical order. A rank's
+/// own particles are never packed: they stay where they are.
 fn exchange(
     comm: &dyn Comm,
-    lattice: &CellGrid,
     boxes: &[CellBox],
-    mine: &ParticleSet,
-    cells: Option<&[[usize; 3]]>,
+    ps: &mut ParticleSet,
+    cells: &[[usize; 3]],
     implicit: bool,
-) -> (ParticleSet, u64) {
+) -> u64 {
+    let me = comm.rank();
     let windows: Vec<CellBox> = boxes.iter().map(|b| b.widened(HALO_LEVELS)).collect();
     let mut out = vec![Vec::new(); comm.size()];
-    let computed: Vec<[usize; 3]>;
-    let cells = match cells {
-        Some(c) => c,
-        None => {
-            computed = mine.x.iter().map(|x| lattice.coords(x)).collect();
-            &computed
-        }
-    };
     // only the ranks whose windows meet these particles' cells are tested
     let reach = cell_bounds(cells);
     let near: Vec<usize> = (0..comm.size())
-        .filter(|&r| windows[r].meets(&reach))
+        .filter(|&r| r != me && windows[r].meets(&reach))
         .collect();
     for (i, c) in cells.iter().enumerate() {
         for &r in near.iter().filter(|&&r| windows[r].contains(*c)) {
-            pack(mine, i, implicit, &mut out[r]);
+            pack(ps, i, implicit, &mut out[r]);
         }
     }
-    let me = comm.rank();
-    let sent = out
-        .iter()
-        .enumerate()
-        .filter(|(r, _)| *r != me)
-        .map(|(_, m)| m.len() as u64)
-        .sum();
-    let got = comm.exchange(out);
-    let mut window = ParticleSet::default();
-    let n: usize = got.iter().map(|b| b.len() / packed_len(implicit)).sum();
-    reserve_exact(&mut window, n, implicit);
-    for b in &got {
-        unpack(b, implicit, &mut window);
+    let sent = out.iter().map(|m| m.len() as u64).sum();
+    let keep: Vec<bool> = cells.iter().map(|c| windows[me].contains(*c)).collect();
+    if keep.iter().any(|k| !k) {
+        retain(ps, &keep);
     }
-    (window, sent)
+    let got = comm.exchange(out);
+    let n: usize = got.iter().map(|b| b.len() / packed_len(implicit)).sum();
+    reserve_exact(ps, n, implicit);
+    for b in &got {
+        unpack(b, implicit, ps);
+    }
+    sent
 }
 
 /// The [`Halo`] of a window: owned particles by the boxes, reductions and the velocity
@@ -488,6 +543,10 @@ impl Halo for WindowHalo<'_> {
         (total, self.comm.max_f64(worst), v[4])
     }
 
+    fn sum_loads(&self, v: &mut [i128]) {
+        sum_fixed(self.comm, v);
+    }
+
     fn sync_velocities(&self, v: &mut [Vec3]) {
         let out: Vec<Vec<u8>> = self
             .lists
@@ -511,6 +570,33 @@ impl Halo for WindowHalo<'_> {
                 v[i as usize] = Vec3::new(f(0), f(1), f(2));
             }
         }
+    }
+}
+
+/// The particles of a rank's box `own`, whose loads it counts.
+fn own_region(lattice: &CellGrid, own: &CellBox) -> LoadRegion {
+    LoadRegion {
+        lattice: lattice.clone(),
+        lo: own.lo,
+        hi: own.hi,
+    }
+}
+
+/// Adds the integers `v` (two's complement, wrapping: exact while the total fits) element-wise
+/// over all ranks, in 32-bit limbs so that each limb's sum stays below 2⁶⁴ for fewer than 2³²
+/// ranks.
+pub(crate) fn sum_fixed(comm: &dyn Comm, v: &mut [i128]) {
+    if comm.size() == 1 || v.is_empty() {
+        return;
+    }
+    let mut limbs: Vec<u64> = v
+        .iter()
+        .flat_map(|x| (0..4).map(move |k| ((*x as u128 >> (32 * k)) & 0xffff_ffff) as u64))
+        .collect();
+    comm.sum_u64(&mut limbs);
+    for (x, l) in v.iter_mut().zip(limbs.chunks_exact(4)) {
+        let t = (0..4).fold(0u128, |t, k| t.wrapping_add((l[k] as u128) << (32 * k)));
+        *x = t as i128;
     }
 }
 

@@ -28,10 +28,11 @@
 //! in-process ranks for the tests ([`thread_comm`]) and Open MPI under the cargo feature `mpi`
 //! ([`mpi_comm`]); the time loop of `sph-solve -parallel` (`app::run_solve_decomposed`) and
 //! its output, every file written by all ranks together as the serial run writes it
-//! ([`output`]). The halo is recomputed, not exchanged pass by pass, which costs redundant
-//! work on the halo (docs/parallel.md). Not decomposed yet: reading the start state per rank
-//! (each rank reads it whole), moving and floating solids, the `forces` and `interfaceHeight`
-//! function objects, `writeCompression`.
+//! ([`output`]); the function objects sampled by all ranks together (the loads summed exactly
+//! over the ranks, [`crate::solver::load_sums`]); moving and floating solids, whose samples and
+//! bodies every rank holds and steps alike. The halo is recomputed, not exchanged pass by pass,
+//! which costs redundant work on the halo (docs/parallel.md). Not decomposed yet: reading the
+//! start state per rank (each rank reads it whole), `writeCompression`.
 
 pub mod distributed;
 #[cfg(feature = "mpi")]

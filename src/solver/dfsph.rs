@@ -189,7 +189,7 @@ impl<K: KernelSet> Stepper for Dfsph<K> {
         if self.sys.moving.as_ref().is_some_and(|m| m.has_floating()) {
             // the solves' pressure on the floating bodies, then their step
             self.sys.implicit_wall_loads(&self.work.wall.kappa_b);
-            self.sys.advance_bodies((dt64, time), true);
+            self.sys.advance_bodies((dt64, time), true, halo);
         }
         // the walls at the new time, then the particles (their backstop against them)
         self.sys.place_solids(time);

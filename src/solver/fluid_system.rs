@@ -12,7 +12,8 @@ use super::boundary::particles_akinci2012::BoundaryParticles;
 use super::boundary::wall_weight_harada2007::WallWeight;
 use super::boundary::{self, Boundary};
 use super::shifting::{self, Shifting};
-use super::{Setup, SolidLoad, SolverError, CHUNK, LOAD_COMPONENTS};
+use super::load_sums::{self, LoadRegion};
+use super::{solid_loads, Setup, SolidLoad, SolverError, CHUNK, LOAD_COMPONENTS};
 use crate::kernel::KernelSet;
 use crate::math::{Real, Vec3};
 use crate::memory::{reserve, AllocError};
@@ -41,8 +42,12 @@ pub struct FluidSystem<K: KernelSet> {
     pub(super) nl: NeighborLists,
     /// Boundary-particle neighbours of every particle, built by the density pass.
     pub(super) bl: NeighborLists,
-    /// Per-chunk load sums of the force pass.
-    pub(super) load_parts: Vec<f64>,
+    /// Per-chunk load sums of the force pass (integers, [`super::load_sums`]).
+    pub(super) load_parts: Vec<i128>,
+    /// Their total: per solid the [`LOAD_COMPONENTS`] integers of `loads`.
+    pub(super) loads_fixed: Vec<i128>,
+    /// The particles whose loads count (`None`: all; a decomposed run's rank: its own).
+    pub(super) load_region: Option<LoadRegion>,
     /// Particles the boundary-particle backstop put back inside the solids' surface.
     pub(super) wall_crossings: u64,
     /// The same by solid (0 the domain walls, k + 1 obstacle k).
@@ -62,8 +67,9 @@ pub struct FluidSystem<K: KernelSet> {
     pub(super) moving: Option<MovingSolids>,
     /// DFSPH: the pressure loads of the last solves on the floating bodies (index: solid).
     pub(super) reaction: Vec<SolidLoad>,
-    /// Their per-chunk sums.
-    pub(super) reaction_parts: Vec<f64>,
+    /// Their per-chunk sums and total (integers, [`super::load_sums`]).
+    pub(super) reaction_parts: Vec<i128>,
+    pub(super) reaction_fixed: Vec<i128>,
     /// The solids whose loads the force pass sums (index: solid; empty: all): the floating
     /// bodies only when no `forces` function object asks for loads.
     pub(super) load_mask: Vec<bool>,
@@ -161,6 +167,8 @@ impl<K: KernelSet> FluidSystem<K> {
             scratch: PermuteScratch::default(),
             wall_weight,
             load_parts: Vec::new(),
+            loads_fixed: Vec::new(),
+            load_region: None,
             wall_crossings: 0,
             crossings_by_solid: vec![0; 1 + setup_solids],
             loads: Vec::new(),
@@ -171,6 +179,7 @@ impl<K: KernelSet> FluidSystem<K> {
             moving,
             reaction: Vec::new(),
             reaction_parts: Vec::new(),
+            reaction_fixed: Vec::new(),
             load_mask,
             wall_active: Vec::new(),
             shift_work: Default::default(),
@@ -245,14 +254,15 @@ impl<K: KernelSet> FluidSystem<K> {
     /// Keeps the boundary samples inside `lo`–`hi`: a subdomain's share ([`crate::parallel`]),
     /// on the lattice and in the order of the whole set. The first call cuts the whole set
     /// sampled at construction; later ones (a rebalance) sample the solids at rest again.
-    /// Nothing without boundary particles or with moving solids.
+    /// Nothing without boundary particles or with moving solids (every rank then holds the
+    /// whole set).
     pub(super) fn restrict_boundary(&mut self, lo: Vec3, hi: Vec3) -> Result<(), AllocError> {
         let st = &self.setup;
         let Boundary::Particles { layers } = st.boundary else {
             return Ok(());
         };
-        // moving samples are placed every step from the whole set: left as they are (the
-        // decomposition refuses moving solids)
+        // moving samples are placed every step from the whole set: every rank keeps them all
+        // (docs/parallel.md, moving and floating solids)
         let (None, Some(old)) = (self.moving.as_ref(), self.bnd.as_mut()) else {
             return Ok(());
         };
@@ -307,30 +317,16 @@ impl<K: KernelSet> FluidSystem<K> {
         );
     }
 
-    /// Sums the per-chunk loads in chunk order (the same for any thread count).
+    /// Sums the per-chunk loads (integers: exact, so the same for any thread count).
     pub(super) fn reduce_loads(&mut self) {
         let n = if self.setup.loads {
             self.bnd.as_ref().map_or(0, |b| b.solids())
         } else {
             0
         };
-        self.loads.clear();
-        self.loads.resize(n, SolidLoad::default());
-        if n == 0 {
-            return;
-        }
         let stride = n * LOAD_COMPONENTS;
-        for part in self.load_parts.chunks(stride) {
-            for (s, load) in self.loads.iter_mut().enumerate() {
-                let v = &part[s * LOAD_COMPONENTS..(s + 1) * LOAD_COMPONENTS];
-                for q in 0..3 {
-                    load.pressure[q] += v[q];
-                    load.viscous[q] += v[3 + q];
-                    load.pressure_moment[q] += v[6 + q];
-                    load.viscous_moment[q] += v[9 + q];
-                }
-            }
-        }
+        load_sums::add_parts(&mut self.loads_fixed, &self.load_parts, stride);
+        self.loads = solid_loads(&self.loads_fixed);
     }
 
     /// The part of the support at `x` filled by boundary particles, Σ_b (ψ_b/ρ0) W(x − x_b).
@@ -358,12 +354,17 @@ impl<K: KernelSet> FluidSystem<K> {
             .par_iter()
             .map(|a| a.norm_squared())
             .reduce(|| 0.0, Real::max);
-        let mut v = (v as f64).sqrt();
-        if self.moving.is_some() {
-            // the time step respects the moving walls' speed too
-            v = v.max(MovingSolids::max_speed(&self.solid_v));
-        }
+        // the time step respects the moving walls' speed too
+        let v = (v as f64).sqrt().max(self.solid_speed());
         (v, (a as f64).sqrt())
+    }
+
+    /// The largest speed of a moving boundary sample [m/s] (0 with every solid at rest).
+    pub(super) fn solid_speed(&self) -> f64 {
+        match self.moving {
+            Some(_) => MovingSolids::max_speed(&self.solid_v),
+            None => 0.0,
+        }
     }
 
     /// Moves the particles by `dt`: the particle shifts, then the position update (the
@@ -577,6 +578,9 @@ macro_rules! delegate_to_system {
         fn extremes(&self) -> (f64, f64) {
             self.sys.extremes()
         }
+        fn solid_speed(&self) -> f64 {
+            self.sys.solid_speed()
+        }
         fn sample(
             &self,
             x: &crate::math::Vec3,
@@ -596,6 +600,12 @@ macro_rules! delegate_to_system {
         }
         fn loads(&self) -> &[crate::solver::SolidLoad] {
             &self.sys.loads
+        }
+        fn loads_fixed(&self) -> &[i128] {
+            &self.sys.loads_fixed
+        }
+        fn set_load_region(&mut self, region: Option<crate::solver::load_sums::LoadRegion>) {
+            self.sys.load_region = region;
         }
         fn wall_crossings(&self) -> u64 {
             self.sys.wall_crossings

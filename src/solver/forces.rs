@@ -11,6 +11,7 @@ use super::pressure_force::{PressureForce, PressureTerm};
 use super::pressure_solver::dfsph_bender2017;
 use super::surface_tension::{SurfaceSums, SurfaceTension, SurfaceTerm};
 use super::viscosity::{Viscosity, ViscosityTerm};
+use super::load_sums::{counted, LoadRun};
 use super::{CHUNK, LOAD_COMPONENTS};
 use crate::kernel::KernelSet;
 use crate::math::{flat, to_lanes, vec3_lanes, Lanes, Real, Vec3, LANES};
@@ -142,7 +143,8 @@ impl<K: KernelSet> FluidSystem<K> {
         // the solids whose loads are summed (empty: all of them)
         let load_mask = self.load_mask.as_slice();
         // loads on the solids: per chunk and solid, [pressure force, viscous force, pressure
-        // moment, viscous moment] about the origin, f64; summed over chunks in order below
+        // moment, viscous moment] about the origin, integers (load_sums.rs) of the particles
+        // the system counts (a decomposed run's rank: its own)
         let n_solids = if st.loads {
             bnd.map_or(0, |b| b.solids())
         } else {
@@ -151,7 +153,8 @@ impl<K: KernelSet> FluidSystem<K> {
         let stride = (n_solids * LOAD_COMPONENTS).max(1);
         self.load_parts.clear();
         self.load_parts
-            .resize(self.acc.len().div_ceil(CHUNK) * stride, 0.0);
+            .resize(self.acc.len().div_ceil(CHUNK) * stride, 0);
+        let region = self.load_region.as_ref();
         self.acc
             .par_chunks_mut(CHUNK)
             .zip(self.load_parts.par_chunks_mut(stride))
@@ -225,7 +228,8 @@ impl<K: KernelSet> FluidSystem<K> {
                     a += visc.acceleration(a_v, m, rhoi);
                     a += sten.acceleration(&mut sums, k, m, rhoi);
                     if let Some(b) = bnd {
-                        let consts = (m, wall_nu, n_solids, explicit_pressure);
+                        let n_counted = if counted(region, &xi) { n_solids } else { 0 };
+                        let consts = (m, wall_nu, n_counted, explicit_pressure);
                         let fluid_i = (xi, vi, rhoi, pi_rho2);
                         let bnd = (b, bl, kappa_b, wall_v, load_mask);
                         boundary_terms(k, bnd, i, fluid_i, consts, &mut a, loads);
@@ -241,7 +245,7 @@ impl<K: KernelSet> FluidSystem<K> {
 
 /// The boundary particles' terms of fluid particle `i` at `(x_i, v_i, ρ_i, p_i/ρ_i²)`, added
 /// to its acceleration `a`, and their reactions on the solids, added to `loads` (with
-/// `n_solids > 0`): the pressure (WCSPH's wall pressures; under DFSPH, whose solves apply it,
+/// `n_solids > 0`; in integer units, `load_sums.rs`): the pressure (WCSPH's wall pressures; under DFSPH, whose solves apply it,
 /// the loads only, with the samples' stiffness `kappa_b` of the solves) and the no-slip wall
 /// friction of kinematic viscosity `wall_nu`; the loads of the solids `mask` marks only (empty:
 /// all).
@@ -259,9 +263,10 @@ fn boundary_terms<K: KernelSet>(
     (xi, vi, rhoi, pi_rho2): (Vec3, Vec3, Real, Real),
     (m, wall_nu, n_solids, explicit_pressure): (Real, Real, usize, bool),
     a: &mut Vec3,
-    loads: &mut [f64],
+    loads: &mut [i128],
 ) {
     let (mut a_b, mut a_w) = (Vec3::zeros(), Vec3::zeros());
+    let mut run = LoadRun::<LOAD_COMPONENTS>::new();
     bl.for_each(i, |_, j| {
         let xib = xi - b.x[j];
         let r2 = xib.norm_squared();
@@ -290,19 +295,21 @@ fn boundary_terms<K: KernelSet>(
         if n_solids > 0 && mask.get(owner).copied().unwrap_or(true) {
             // the reaction on the solid: +m × the fluid's pressure term,
             // −m ν/ρ_i × its viscous term, applied at the sample
-            let o = owner * LOAD_COMPONENTS;
             let fp = fp * m;
             let fv = fv * (-m * wall_nu / rhoi);
             let xb = b.x[j];
             let (mp, mv) = (xb.cross(&fp), xb.cross(&fv));
+            let mut terms = [0.0f64; LOAD_COMPONENTS];
             for q in 0..3 {
-                loads[o + q] += fp[q] as f64;
-                loads[o + 3 + q] += fv[q] as f64;
-                loads[o + 6 + q] += mp[q] as f64;
-                loads[o + 9 + q] += mv[q] as f64;
+                terms[q] = fp[q] as f64;
+                terms[3 + q] = fv[q] as f64;
+                terms[6 + q] = mp[q] as f64;
+                terms[9 + q] = mv[q] as f64;
             }
+            run.add(owner, terms, loads);
         }
     });
+    run.flush(loads);
     if explicit_pressure {
         *a -= a_b;
     }

@@ -31,6 +31,7 @@ pub mod fluid_system;
 pub mod forces;
 pub mod hydrostatic_start;
 pub mod integrator;
+pub mod load_sums;
 pub mod motion;
 pub mod pressure_force;
 pub mod pressure_solver;
@@ -114,6 +115,23 @@ pub struct SolidLoad {
     pub pressure_moment: [f64; 3],
     /// Moment of the viscous force about the origin [N m].
     pub viscous_moment: [f64; 3],
+}
+
+/// The loads of the integer sums `fixed` ([`load_sums`]): per solid, [`LOAD_COMPONENTS`]
+/// numbers, the pressure force, the viscous force, the pressure moment and the viscous moment.
+pub fn solid_loads(fixed: &[i128]) -> Vec<SolidLoad> {
+    let f = |v: &[i128], k: usize| -> [f64; 3] {
+        [0, 1, 2].map(|q| load_sums::from_fixed(v[3 * k + q]))
+    };
+    fixed
+        .chunks_exact(LOAD_COMPONENTS)
+        .map(|v| SolidLoad {
+            pressure: f(v, 0),
+            viscous: f(v, 1),
+            pressure_moment: f(v, 2),
+            viscous_moment: f(v, 3),
+        })
+        .collect()
 }
 
 /// The cell size, as a fraction of the support radius, of the grids whose candidates are
@@ -283,6 +301,9 @@ pub trait Halo {
     fn reduce(&self, sum: u128, worst: f64, count: u64) -> (u128, f64, u64);
     /// Sets the halo particles' velocities to their owners' values.
     fn sync_velocities(&self, v: &mut [Vec3]);
+    /// Adds the exact integer sums `v` ([`load_sums`]) element-wise over all ranks: the loads
+    /// on the floating bodies from every rank's own particles.
+    fn sum_loads(&self, v: &mut [i128]);
 }
 
 /// The [`Halo`] of a system that holds every particle: nothing to exchange.
@@ -297,6 +318,7 @@ impl Halo for Whole {
         (sum, worst, count)
     }
     fn sync_velocities(&self, _: &mut [Vec3]) {}
+    fn sum_loads(&self, _: &mut [i128]) {}
 }
 
 /// The scale of [`fixed_point`]: 2⁶⁴ units per unit.
@@ -339,6 +361,9 @@ pub trait Stepper: Send {
     fn accelerations(&self) -> &[Vec3];
     /// Largest speed [m/s] and acceleration [m/s²] after [`Stepper::compute`].
     fn extremes(&self) -> (f64, f64);
+    /// The largest speed of a moving boundary sample [m/s] (0 with every solid at rest): part
+    /// of [`Stepper::extremes`]' speed.
+    fn solid_speed(&self) -> f64;
     /// Integrates by `dt` to the time `time` (the moving solids are placed there first) and
     /// checks stability.
     fn advance(&mut self, dt: f64, step: u64, time: f64) -> Result<(), SolverError> {
@@ -369,6 +394,12 @@ pub trait Stepper: Send {
     /// The loads on the solids from the last [`Stepper::compute`] (empty unless
     /// [`Setup::loads`] and boundary particles): index 0 the domain walls, `k + 1` obstacle `k`.
     fn loads(&self) -> &[SolidLoad];
+    /// The same as exact integer sums ([`load_sums`], [`LOAD_COMPONENTS`] per solid), to be
+    /// added over the ranks of a decomposed run.
+    fn loads_fixed(&self) -> &[i128];
+    /// Counts the loads of the particles in `region` only (`None`: all): a decomposed run's
+    /// rank counts those it owns.
+    fn set_load_region(&mut self, region: Option<load_sums::LoadRegion>);
     /// How many times a particle had crossed a solid's surface and was put back (boundary
     /// particles only; a resolved flow has none).
     fn wall_crossings(&self) -> u64;

@@ -284,7 +284,7 @@ impl<K: KernelSet> Stepper for Wcsph<K> {
         let (dt64, dt) = (dt, dt as Real);
         // the floating bodies by this step's loads, the walls at the new time, then the
         // particles (their backstop against them)
-        self.sys.advance_bodies((dt64, time), false);
+        self.sys.advance_bodies((dt64, time), false, halo);
         self.sys.place_solids(time);
         let moved = self
             .sys

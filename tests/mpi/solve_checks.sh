@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # `mpirun -np N sph-solve -parallel` (issue 26): damBreak at 10 mm to t = 0.03 s on 1-3 Open MPI
 # ranks writes the serial run's time folders, VTU frames, series indices and probe files byte
-# for byte (`diff -r`), with WCSPH and DFSPH; a run stopped at a write time on 3 ranks and
-# restarted on 2 ends as the serial run. Needs the MPI build of the solver:
+# for byte (`diff -r`), with WCSPH and DFSPH; so does damBreakFloatingBox (a floating body, its
+# loads and motion record); a run stopped at a write time on 3 ranks and restarted on 2 ends as
+# the serial run. Needs the MPI build of the solver:
 # cargo build --release --features mpi --bin sph-solve
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -13,25 +14,34 @@ root=()
 [ "$(id -u)" = 0 ] && root=(--allow-run-as-root)
 run() { mpirun "${root[@]}" --oversubscribe -np "$1" -x RAYON_NUM_THREADS=1 "$bin" -parallel -q "$2"; }
 outputs() { (cd "$1" && find . -path ./system -prune -o -path ./constant -prune -o -type f -print | sort); }
-for solver in wcsph dfsph; do
-    base="$tmp/$solver"
-    cp -r cases/damBreak "$base"
-    sed -i 's/^particleSpacing .*/particleSpacing 0.01;/' "$base/system/sphDict"
+# CASE copied to $tmp/NAME at SPACING with SOLVER, to t = 0.03 s written every 0.01 s; run
+# serially (2 threads) and on each rank count of the rest, every output compared with diff -r
+check_ranks() {
+    local case=$1 name=$2 spacing=$3 solver=$4 base="$tmp/$2"
+    shift 4
+    cp -r "cases/$case" "$base"
+    sed -i "s/^particleSpacing .*/particleSpacing $spacing;/" "$base/system/sphDict"
     sed -i "s/^\( *type  *\)wcsph;/\1$solver;/" "$base/system/sphDict"
     sed -i 's/^endTime .*/endTime 0.03;/; s/^writeInterval .*/writeInterval 0.01;/' "$base/system/controlDict"
     grep -q "type *$solver;" "$base/system/sphDict"
     cp -r "$base" "$base.serial"
     RAYON_NUM_THREADS=2 "$bin" -q "$base.serial"
-    for n in 1 2 3; do
+    for n in "$@"; do
         cp -r "$base" "$base.$n"
         run "$n" "$base.$n"
         if ! diff -r -q -x system -x constant "$base.serial" "$base.$n"; then
-            echo "$solver: $n ranks: outputs differ from the serial run" >&2
+            echo "$name: $n ranks: outputs differ from the serial run" >&2
             exit 1
         fi
-        echo "$solver: $n ranks: $(outputs "$base.$n" | wc -l) files, identical to the serial run"
+        echo "$name: $n ranks: $(outputs "$base.$n" | wc -l) files, identical to the serial run"
     done
+}
+for solver in wcsph dfsph; do
+    check_ranks damBreak "$solver" 0.01 "$solver" 1 2 3
 done
+# a floating body (its loads summed over the ranks in MPI_Allreduce), its `forces`, `motion.dat`
+# and state in every time folder
+check_ranks damBreakFloatingBox floating 0.008 dfsph 2 3
 # stopped at t = 0.02 on 3 ranks, restarted on 2
 case="$tmp/restart"
 cp -r "$tmp/wcsph" "$case"
