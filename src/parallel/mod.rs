@@ -5,8 +5,9 @@
 //! decompose (rcb.rs): the lattice of support-wide cells cut into one box per rank, each
 //!   holding an equal share of the particles (recursive coordinate bisection)
 //! every step (distributed.rs):
-//!   exchange: each rank sends every particle it owns to every rank whose window (its box
-//!     widened by HALO_LEVELS cells) holds the particle's cell; what arrives is the window
+//!   exchange: each rank sends every particle it owns to every other rank whose window (its
+//!     box widened by HALO_LEVELS cells) holds the particle's cell; its own stay in place, and
+//!     with what arrives they are the window
 //!   compute + advance: the serial stepper over the window, in the canonical order
 //!   keep: the particles whose cell lies in the rank's own box; the rest is the halo
 //!   reductions: the step's speed and acceleration maxima over the owned particles
