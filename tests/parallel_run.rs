@@ -255,11 +255,22 @@ fn forces_and_interface_heights_on_two_and_three_ranks_are_the_serial_runs() {
             .collect();
         // the water, falling and spreading, presses the walls down and the back wall back
         // (its weight m g is 61 N)
-        println!("{solver}: wall load at t = {} s: {:?} N", last[0], &last[1..4]);
+        println!(
+            "{solver}: wall load at t = {} s: {:?} N",
+            last[0],
+            &last[1..4]
+        );
         assert!(last[2] < -10.0, "the walls' vertical load is {} N", last[2]);
-        assert!(last[1] < -10.0, "the walls' load along the flow is {} N", last[1]);
+        assert!(
+            last[1] < -10.0,
+            "the walls' load along the flow is {} N",
+            last[1]
+        );
         for name in ["cylinderLoad/0/moment.dat", "height/0/height.dat"] {
-            assert!(want.contains_key(&format!("postProcessing/{name}")), "no {name}");
+            assert!(
+                want.contains_key(&format!("postProcessing/{name}")),
+                "no {name}"
+            );
         }
         for ranks in [2, 3] {
             let (_t, dir) = cylinder_case(solver);
@@ -318,7 +329,10 @@ fn moving_and_floating_solids_on_two_and_three_ranks_are_the_serial_runs() {
             run_on(&dir, ranks);
             let diff = differences(&want, &all_outputs(&dir));
             println!("  on {ranks} ranks: {} files differ", diff.len());
-            assert!(diff.is_empty(), "{case}, {ranks} ranks: files differ: {diff:?}");
+            assert!(
+                diff.is_empty(),
+                "{case}, {ranks} ranks: files differ: {diff:?}"
+            );
         }
     }
 }

@@ -7,11 +7,11 @@ use crate::case::Case;
 use crate::error::Result;
 use crate::function_objects as fo;
 use crate::function_objects::FunctionObjects;
+use crate::math::{Real, Vec3};
 use crate::parallel::distributed::DecomposeError;
 use crate::parallel::distributed::Decomposed;
 use crate::parallel::Comm;
 use crate::particles::ParticleSet;
-use crate::math::{Real, Vec3};
 use crate::solver::{SolidLoad, Stepper};
 
 /// The serial stepper, or a rank's part of a decomposed run.

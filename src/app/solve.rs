@@ -5,7 +5,6 @@
 use super::engine::{agree, agree_on, check_decomposable, share, Engine};
 use super::progress::Progress;
 use super::solid_frames::SolidFrames;
-use crate::solver::Stepper;
 use super::start::{folder_writer, speed_origin, start_state, tidy, Start};
 pub use super::summary::SolveSummary;
 use crate::case::control::{Control, StopAt, WriteControl};
@@ -21,6 +20,7 @@ use crate::memory::{set_stage, Stage};
 use crate::parallel::distributed::Decomposed;
 use crate::parallel::Comm;
 use crate::solver::time_step::land_on;
+use crate::solver::Stepper;
 use crate::solver::{try_new_stepper, Setup};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -235,8 +235,15 @@ fn rigid_start_states(
 ) -> Result<Vec<(String, crate::solver::motion::rigid_body::RigidState)>> {
     let folder = case.dir.join(start_name);
     let mut out = Vec::new();
-    for m in setup.motions.iter().filter(|m| m.law.rigid_body().is_some()) {
-        out.push((m.name.clone(), tf::rigid_bodies::read_state(&folder, &m.name)?));
+    for m in setup
+        .motions
+        .iter()
+        .filter(|m| m.law.rigid_body().is_some())
+    {
+        out.push((
+            m.name.clone(),
+            tf::rigid_bodies::read_state(&folder, &m.name)?,
+        ));
     }
     Ok(out)
 }

@@ -289,9 +289,9 @@ impl<'c> Decomposed<'c> {
     /// interpolates them ([`Decomposed::answered`]). Collective.
     pub fn fractions(&self, xs: &[Vec3]) -> Vec<Option<Real>> {
         self.answered(xs, |x| self.stepper.fraction(x).map(|f| vec![f]))
-        .into_iter()
-        .map(|v| v.map(|v| v[0]))
-        .collect()
+            .into_iter()
+            .map(|v| v.map(|v| v[0]))
+            .collect()
     }
 
     /// `answer` at each point of `xs`, given by the rank whose box holds the point's cell (its

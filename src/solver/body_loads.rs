@@ -119,7 +119,8 @@ impl<K: KernelSet> FluidSystem<K> {
             return;
         };
         // this rank's sums are of its own particles: the whole fluid's load is their sum
-        let (mut fixed, mut reaction_fixed) = (self.loads_fixed.clone(), self.reaction_fixed.clone());
+        let (mut fixed, mut reaction_fixed) =
+            (self.loads_fixed.clone(), self.reaction_fixed.clone());
         halo.sum_loads(&mut fixed);
         let loads = super::solid_loads(&fixed);
         let reaction = if implicit {

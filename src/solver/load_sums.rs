@@ -113,8 +113,8 @@ mod tests {
     #[test]
     fn integer_sums_do_not_depend_on_the_order_of_their_terms() {
         // terms of very different sizes, whose f64 sum depends on the order
-        let terms: Vec<f64> = (0..1000)
-            .map(|k| ((k * 7919) % 1000) as f64 * 1e-3 * 10f64.powi((k % 7) as i32 - 3))
+        let terms: Vec<f64> = (0..1000i32)
+            .map(|k| ((k * 7919) % 1000) as f64 * 1e-3 * 10f64.powi(k % 7 - 3))
             .collect();
         let fixed = |ts: &mut dyn Iterator<Item = &f64>| {
             ts.fold(0i128, |s, &t| s.wrapping_add(to_fixed(t)))
