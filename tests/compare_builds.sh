@@ -96,7 +96,7 @@ for c in cases/*/; do
     c=${c%/}
     [ -f "$c/system/controlDict" ] && runs+=("$(basename "$c")")
 done
-runs+=("damBreak:dfsph")
+runs+=("damBreak:wcsph")
 
 # `vtk_only_values_differ OLD NEW`: the only files that differ are VTK files holding the same
 # values; sets nvtk to their number
@@ -121,9 +121,8 @@ for run in "${runs[@]}"; do
         mkdir -p "$(dirname "$d")"
         cp -r "cases/$name" "$d"
         shorten "$d"
-        if [ "$run" = "damBreak:dfsph" ]; then
-            sed -i -E 's|type[[:space:]]+wcsph;|type dfsph;|' "$d/system/sphDict"
-            sed -i -E 's|type[[:space:]]+fourtakas2019;|type none;|' "$d/system/sphDict"
+        if [ "$run" = "damBreak:wcsph" ]; then
+            python3 tests/set_solver.py "$d/system/sphDict" wcsph
         fi
         bin=$old
         [ $side = new ] && bin=$new

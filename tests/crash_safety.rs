@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{bin, copy_case, outputs, probe_rows_whole, set_entry};
+use common::{bin, copy_case, outputs, probe_rows_whole, set_entry, set_solver};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -412,8 +412,10 @@ fn a_file_size_limit_stops_the_run_with_whole_files() {
     // `ulimit -f` caps every file at 64 KiB: the probe file U (150 bytes a step) reaches it
     // near t = 0.2 s, long after the first time folders. The shell leaves SIGXFSZ at its
     // default (end the process): sph-solve handles it itself (issue 28 item 4), so the write
-    // fails with EFBIG as on a full disk
+    // fails with EFBIG as on a full disk. WCSPH: its steps are short enough for the probe
+    // file to reach the limit (DFSPH takes fewer, longer steps and writes fewer rows)
     let (_tmp, dir) = tiny_case();
+    set_solver(&dir, "wcsph");
     let cd = dir.join("system/controlDict");
     set_entry(&cd, "endTime", "0.5");
     set_entry(&cd, "writeInterval", "0.01");

@@ -544,6 +544,11 @@ fn values_no_chosen_method_reads_are_warned_with_their_line() {
     let sd2 = dir2.join("system/sphDict");
     set_entry(&dir2.join("system/controlDict"), "endTime", "0");
     set_entry(&sd2, "pressureSolver", "{ type dfsph; }");
+    set_entry(
+        &sd2,
+        "densityDiffusion",
+        "{ type fourtakas2019; delta 0.1; }",
+    );
     set_entry(&sd2, "pressureForce", "becker2007");
     let (code, err) = run("sph-solve", &dir2);
     assert_eq!(code, 0, "{err}");

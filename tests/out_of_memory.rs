@@ -23,14 +23,16 @@
 
 mod common;
 
-use common::{bin, copy_case, outputs, probe_rows_whole, set_entry};
+use common::{bin, copy_case, outputs, probe_rows_whole, set_entry, set_solver};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output};
 
-/// damBreak at spacing `dx`, penalty walls, one step's worth of end time.
+/// damBreak at spacing `dx`, WCSPH (penalty walls would limit DFSPH's step: refused), penalty
+/// walls, one step's worth of end time.
 fn case(dx: &str) -> (tempfile::TempDir, std::path::PathBuf) {
     let (tmp, dir) = copy_case("damBreak");
+    set_solver(&dir, "wcsph");
     let sph = dir.join("system/sphDict");
     set_entry(&sph, "particleSpacing", dx);
     set_entry(&sph, "boundary", "{ type penalty; }");

@@ -41,10 +41,11 @@ fn write_geometry(dir: &Path, domain_max: Real, blocks: &[([Real; 3], [Real; 3])
     std::fs::write(dir.join("system/geometryDict"), text).unwrap();
 }
 
-/// damBreak with penalty walls (boundary particles would sample the walls of the whole
-/// domain), a short run and no probes.
+/// damBreak with WCSPH and penalty walls (boundary particles would sample the walls of the
+/// whole domain; DFSPH refuses penalty walls), a short run and no probes.
 fn short_case(end_time: &str, spacing: &str) -> (tempfile::TempDir, std::path::PathBuf) {
     let (t, dir) = copy_case("damBreak");
+    set_solver(&dir, "wcsph");
     let cd = dir.join("system/controlDict");
     set_entry(&cd, "endTime", end_time);
     set_entry(&cd, "writeControl", "adjustableRunTime");

@@ -29,6 +29,8 @@ use sphwater::solver::new_stepper;
 /// A blob of particles far from the walls, jostled so that every force is active.
 fn blob_case(pressure: &str, visc: &str, st: &str, density: &str) -> (tempfile::TempDir, Case) {
     let (tmp, dir) = copy_case("damBreak");
+    // WCSPH: its pressure force is one of the pair forces under test
+    set_solver(&dir, "wcsph");
     set_entry(&dir.join("constant/g"), "value", "(0 0 0)");
     let gd = dir.join("system/geometryDict");
     std::fs::write(

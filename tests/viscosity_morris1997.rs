@@ -59,7 +59,10 @@ fn shear_case(solver: &str) -> (tempfile::TempDir, Case) {
     .unwrap();
     let sd = dir.join("system/sphDict");
     set_entry(&sd, "particleSpacing", &format!("{DX}"));
+    set_solver(&dir, solver);
+    // the solver alone: no wall rule of DFSPH's and no shifting beside the viscous decay
     set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+    set_entry(&sd, "particleShifting", "{ type none; }");
     set_entry(
         &sd,
         "viscosity",

@@ -5,7 +5,8 @@ What a user waits for is wall time per simulated second. Runs, alternately and `
 times, on one machine:
 
 * ours: `sph-solve` on a copy of `cases/damBreak` (28 224 particles at the shipped spacing
-  0.006 m) with `pressureSolver { type dfsph; }` (and, with `--wcsph`, as shipped), to
+  0.006 m) with DFSPH as shipped (holdOffWalls, particle shifting; with `--wcsph` also
+  WCSPH with its own settings, tests/set_solver.py), to
   `--end` simulated seconds, writing only the last time folder;
 * SPlisHSPlasH 2.19 (the PyPI `pysplishsplash` build) with its DFSPH (`simulationMethod` 4)
   at its defaults: the tank as a UnitBox wall scaled to the domain (0.584 x 0.584 x 0.146 m,
@@ -60,9 +61,9 @@ def our_case(workdir, name, solver, end, spacing=SPACING):
     set_entry(cd, "writeInterval", "%g" % end)
     sd = os.path.join(d, "system", "sphDict")
     set_entry(sd, "particleSpacing", "%g" % spacing)
-    if solver == "dfsph":
-        with open(sd, "a") as f:
-            f.write("\npressureSolver { type dfsph; }\n")
+    # each solver with its own settings (tests/set_solver.py; DFSPH is damBreak's as shipped)
+    subprocess.run([sys.executable, os.path.join(REPO, "tests", "set_solver.py"), sd, solver],
+                   check=True)
     return d
 
 
@@ -141,7 +142,7 @@ def main():
     ap.add_argument("--end", type=float, default=0.3)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--wcsph", action="store_true", help="also run ours with WCSPH as shipped")
+    ap.add_argument("--wcsph", action="store_true", help="also run ours with WCSPH (tests/set_solver.py)")
     ap.add_argument("--memory", action="store_true", help="peak memory per particle, marginal")
     a = ap.parse_args()
 

@@ -24,10 +24,9 @@ echo "host: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 for solver in wcsph dfsph; do
     d="$work/$solver"
     cp -r cases/damBreak "$d"
+    python3 tests/set_solver.py "$d/system/sphDict" $solver
     end=0.33
     if [ $solver = dfsph ]; then
-        # DFSPH uses summation density: the densityDiffusion block goes (its delta would warn)
-        sed -i -E 's|type[[:space:]]+wcsph;|type dfsph;|; /^densityDiffusion/,/^}/d' "$d/system/sphDict"
         end=0.4
     fi
     set_entry "$d/system/controlDict" endTime 0.3

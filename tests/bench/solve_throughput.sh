@@ -20,9 +20,7 @@ echo "host: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 for solver in wcsph dfsph; do
     d="$work/$solver"
     cp -r cases/damBreak "$d"
-    if [ $solver = dfsph ]; then
-        sed -i -E 's|type[[:space:]]+wcsph;|type dfsph;|; s|type[[:space:]]+fourtakas2019;|type none;|' "$d/system/sphDict"
-    fi
+    python3 tests/set_solver.py "$d/system/sphDict" $solver
     set_entry "$d/system/controlDict" endTime 0.3
     set_entry "$d/system/controlDict" writeInterval 0.3
     (cd "$d" && "$new/sph-solve" -q . >/dev/null)

@@ -14,7 +14,8 @@
 //! `--boundaries penalty+none,akinci2012` runs each size with each boundary method side by side
 //! (default: the case's own); `+METHOD` also sets `densityDiffusion` (`penalty+none` is the
 //! previous default: penalty walls and summation density).
-//! `--solver dfsph` selects the pressure solver (default: the case's, WCSPH). `--state FOLDER`
+//! `--solver wcsph` selects the pressure solver (default: the case's, DFSPH; `wcsph` also sets
+//! `fourtakas2019` density diffusion and no shifting, as tests/set_solver.py does). `--state FOLDER`
 //! starts from a written time folder of `cases/damBreak` instead of the jittered lattice (the
 //! developed flow: run the case to t = 0.3 s first, e.g. `endTime 0.3` in a copy, and pass
 //! `COPY/0.3`; the spacing must be the case's, 0.006 m).
@@ -112,6 +113,13 @@ fn main() {
                             }
                             if let Some(p) = &solver {
                                 text.push_str(&format!("\npressureSolver {p};\n"));
+                                if p == "wcsph" {
+                                    // its own settings, as tests/set_solver.py gives them
+                                    text.push_str(
+                                        "densityDiffusion { type fourtakas2019; delta 0.1; }\n",
+                                    );
+                                    text.push_str("particleShifting { type none; }\n");
+                                }
                             }
                         }
                         std::fs::write(tmp.path().join(sub).join(e.file_name()), text).unwrap();

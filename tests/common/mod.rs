@@ -75,6 +75,29 @@ pub fn set_entry(file: &Path, key: &str, value: &str) {
     fs::write(file, out).unwrap();
 }
 
+/// Sets the case's pressure solver with the settings that go with it, as `tests/set_solver.py`
+/// does: `dfsph` is `cases/damBreak` as shipped (`holdOffWalls`, summation density, `lind2012`
+/// shifting), `wcsph` the recipe in its sphDict's header (`fourtakas2019`, no shifting).
+pub fn set_solver(dir: &Path, solver: &str) {
+    let sd = dir.join("system/sphDict");
+    let [ps, dd, sh] = match solver {
+        "wcsph" => [
+            "{ type wcsph; }",
+            "{ type fourtakas2019; delta 0.1; }",
+            "{ type none; }",
+        ],
+        "dfsph" => [
+            "{ type dfsph; holdOffWalls yes; }",
+            "{ type none; }",
+            "{ type lind2012; A 1; }",
+        ],
+        _ => panic!("set_solver: wcsph or dfsph, not {solver}"),
+    };
+    set_entry(&sd, "pressureSolver", ps);
+    set_entry(&sd, "densityDiffusion", dd);
+    set_entry(&sd, "particleShifting", sh);
+}
+
 /// Runs the case in `dir` quietly on all cores, as `sph-solve` does.
 pub fn solve(dir: &Path) -> sphwater::app::SolveSummary {
     sphwater::app::run_solve(

@@ -31,7 +31,7 @@ make_case() { # DIR SOLVER CONTROL INTERVAL FORMAT COMPRESSION
     rm -rf "$1"; mkdir -p "$1"; cp -r cases/damBreak/system cases/damBreak/constant "$1"/
     rm -rf "$1/constant/polyMesh"
     set_entry "$1/system/sphDict" particleSpacing 0.02
-    set_entry "$1/system/sphDict" pressureSolver "{ type $2; }"
+    python3 tests/set_solver.py "$1/system/sphDict" "$2"
     local cd="$1/system/controlDict"
     set_entry "$cd" endTime 0.05
     set_entry "$cd" startFrom latestTime

@@ -14,7 +14,7 @@ for solver in wcsph dfsph; do
     case="$tmp/$solver"
     cp -r cases/damBreak "$case"
     sed -i 's/^particleSpacing .*/particleSpacing 0.01;/' "$case/system/sphDict"
-    sed -i "s/^\( *type  *\)wcsph;/\1$solver;/" "$case/system/sphDict"
+    python3 tests/set_solver.py "$case/system/sphDict" "$solver"
     grep -q "type *$solver;" "$case/system/sphDict"
     steps=200
     [ "$solver" = dfsph ] && steps=60

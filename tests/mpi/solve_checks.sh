@@ -21,7 +21,7 @@ check_ranks() {
     shift 4
     cp -r "cases/$case" "$base"
     sed -i "s/^particleSpacing .*/particleSpacing $spacing;/" "$base/system/sphDict"
-    sed -i "s/^\( *type  *\)wcsph;/\1$solver;/" "$base/system/sphDict"
+    python3 tests/set_solver.py "$base/system/sphDict" "$solver"
     sed -i 's/^endTime .*/endTime 0.03;/; s/^writeInterval .*/writeInterval 0.01;/' "$base/system/controlDict"
     grep -q "type *$solver;" "$base/system/sphDict"
     cp -r "$base" "$base.serial"
