@@ -278,7 +278,7 @@ impl<'c> Decomposed<'c> {
         self.answered(xs, |x| {
             self.stepper
                 .sample(x)
-                .map(|(p, u, rho)| vec![p, u.x, u.y, u.z, rho])
+                .map(|(p, u, rho)| [p, u.x, u.y, u.z, rho])
         })
         .into_iter()
         .map(|v| v.map(|v| (v[0], Vec3::new(v[1], v[2], v[3]), v[4])))
@@ -288,9 +288,9 @@ impl<'c> Decomposed<'c> {
     /// The fluid fractions at the points `xs` (`None` inside a solid), as the serial stepper
     /// interpolates them ([`Decomposed::answered`]). Collective.
     pub fn fractions(&self, xs: &[Vec3]) -> Vec<Option<Real>> {
-        self.answered(xs, |x| self.stepper.fraction(x).map(|f| vec![f]))
+        self.answered(xs, |x| self.stepper.fraction(x).map(|f| [f]))
             .into_iter()
-            .map(|v| v.map(|v| v[0]))
+            .map(|v| v.map(|[f]| f))
             .collect()
     }
 
@@ -298,11 +298,11 @@ impl<'c> Decomposed<'c> {
     /// window holds every particle and sample within a support of the point, in the canonical
     /// order, so the answer is the serial run's) and shared with all ranks. Collective: every
     /// rank calls it with the same points.
-    fn answered(
+    fn answered<const N: usize>(
         &self,
         xs: &[Vec3],
-        answer: impl Fn(&Vec3) -> Option<Vec<Real>>,
-    ) -> Vec<Option<Vec<Real>>> {
+        answer: impl Fn(&Vec3) -> Option<[Real; N]>,
+    ) -> Vec<Option<[Real; N]>> {
         let mine = self.boxes[self.comm.rank()];
         let mut msg = Vec::new();
         for (k, x) in xs.iter().enumerate() {
@@ -312,7 +312,7 @@ impl<'c> Decomposed<'c> {
             msg.extend_from_slice(&(k as u32).to_le_bytes());
             match answer(x) {
                 Some(v) => {
-                    msg.push(v.len() as u8);
+                    msg.push(1);
                     for r in v {
                         msg.extend_from_slice(&r.to_le_bytes());
                     }
@@ -327,11 +327,11 @@ impl<'c> Decomposed<'c> {
             let real = |o: usize| Real::from_le_bytes(b[o..o + 4].try_into().expect("4 bytes"));
             while at < b.len() {
                 let k = u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes")) as usize;
-                let len = b[at + 4] as usize;
+                let wet = b[at + 4] != 0;
                 at += 5;
-                if len > 0 {
-                    out[k] = Some((0..len).map(|q| real(at + 4 * q)).collect());
-                    at += 4 * len;
+                if wet {
+                    out[k] = Some(std::array::from_fn(|q| real(at + 4 * q)));
+                    at += 4 * N;
                 }
             }
         }
@@ -522,12 +522,8 @@ impl Halo for WindowHalo<'_> {
     }
 
     fn reduce(&self, sum: u128, worst: f64, count: u64) -> (u128, f64, u64) {
-        // the sum in 32-bit limbs: each limb's total stays below 2⁶⁴ for fewer than 2³² ranks
-        let mut v = [0u64; 5];
-        for (k, l) in v.iter_mut().take(4).enumerate() {
-            *l = ((sum >> (32 * k)) & 0xffff_ffff) as u64;
-        }
-        v[4] = count;
+        let [l0, l1, l2, l3] = limbs(sum);
+        let mut v = [l0, l1, l2, l3, count];
         self.comm.sum_u64(&mut v);
         // each limb back at its place, saturating: a sum that saturated on one rank
         // ([`crate::solver::fixed_point`]) stays saturated
@@ -589,15 +585,18 @@ pub(crate) fn sum_fixed(comm: &dyn Comm, v: &mut [i128]) {
     if comm.size() == 1 || v.is_empty() {
         return;
     }
-    let mut limbs: Vec<u64> = v
-        .iter()
-        .flat_map(|x| (0..4).map(move |k| ((*x as u128 >> (32 * k)) & 0xffff_ffff) as u64))
-        .collect();
-    comm.sum_u64(&mut limbs);
-    for (x, l) in v.iter_mut().zip(limbs.chunks_exact(4)) {
+    let mut all: Vec<u64> = v.iter().flat_map(|&x| limbs(x as u128)).collect();
+    comm.sum_u64(&mut all);
+    for (x, l) in v.iter_mut().zip(all.chunks_exact(4)) {
         let t = (0..4).fold(0u128, |t, k| t.wrapping_add((l[k] as u128) << (32 * k)));
         *x = t as i128;
     }
+}
+
+/// `x` in 32-bit limbs, least significant first, each in a `u64`: the limbs of fewer than 2³²
+/// ranks sum without overflow ([`sum_fixed`], the DFSPH error sum of `WindowHalo::reduce`).
+fn limbs(x: u128) -> [u64; 4] {
+    std::array::from_fn(|k| ((x >> (32 * k)) & 0xffff_ffff) as u64)
 }
 
 /// The smallest box holding `cells` (an empty box when there are none).

@@ -27,7 +27,7 @@ const COMPONENTS: usize = 6;
 
 /// The pressure loads of the integer sums `fixed` ([`COMPONENTS`] per solid).
 fn reactions(fixed: &[i128]) -> Vec<SolidLoad> {
-    let f = |v: &[i128], k: usize| [0, 1, 2].map(|q| load_sums::from_fixed(v[3 * k + q]));
+    let f = load_sums::vector;
     fixed
         .chunks_exact(COMPONENTS)
         .map(|v| SolidLoad {

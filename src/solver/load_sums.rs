@@ -28,6 +28,11 @@ pub fn from_fixed(v: i128) -> f64 {
     v as f64 / LOAD_SCALE
 }
 
+/// The `k`-th vector of a solid's integer sums `v` (`v[3k..3k + 3]`) as floats.
+pub fn vector(v: &[i128], k: usize) -> [f64; 3] {
+    [0, 1, 2].map(|q| from_fixed(v[3 * k + q]))
+}
+
 /// One particle's run of pairs with one solid: `N` numbers summed in f64, added to the integer
 /// sums (`N` per solid) when the solid changes and at the particle's end ([`LoadRun::flush`]).
 /// Where a particle's run breaks depends on its neighbour sequence only, which is canonical.

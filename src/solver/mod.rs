@@ -120,9 +120,7 @@ pub struct SolidLoad {
 /// The loads of the integer sums `fixed` ([`load_sums`]): per solid, [`LOAD_COMPONENTS`]
 /// numbers, the pressure force, the viscous force, the pressure moment and the viscous moment.
 pub fn solid_loads(fixed: &[i128]) -> Vec<SolidLoad> {
-    let f = |v: &[i128], k: usize| -> [f64; 3] {
-        [0, 1, 2].map(|q| load_sums::from_fixed(v[3 * k + q]))
-    };
+    let f = load_sums::vector;
     fixed
         .chunks_exact(LOAD_COMPONENTS)
         .map(|v| SolidLoad {
