@@ -25,6 +25,27 @@ def test_render_particles_speed(synthetic_copy, capsys):
     assert mp4_frames(synthetic_copy / "render" / "particles.mp4") == 3
 
 
+@pytest.mark.parametrize("command,stem", [(render_particles, "particles"), (render_surface, "surface")])
+def test_each_frame_of_a_series_is_its_own(synthetic_copy, tmp_path, capsys, command, stem):
+    """The loop draws without rendering and renders once per frame: frame 10 of a run of
+    three frames is pixel for pixel frame 10 rendered alone (a screenshot of the last
+    render would show frame 5 again)."""
+    import imageio.v3 as iio
+    size = ["--size", *map(str, SIZE), "--no-video", "-q"]
+    assert command.main([str(synthetic_copy), *size, "--frames", "0:11:5",
+                         "--out", str(tmp_path / "run")]) == 0, capsys.readouterr()
+    assert command.main([str(synthetic_copy), *size, "--frames", "10",
+                         "--out", str(tmp_path / "alone")]) == 0, capsys.readouterr()
+    name = f"{stem}_0010.png"
+    in_run, alone = (iio.imread(tmp_path / d / name) for d in ("run", "alone"))
+    before = iio.imread(tmp_path / "run" / f"{stem}_0005.png")
+    differing = int((in_run != alone).any(axis=-1).sum())
+    print(f"{stem}: frame 10 in the run against alone: {differing} pixels differ (expected 0); "
+          f"against frame 5: {int((in_run != before).any(axis=-1).sum())}")
+    assert differing == 0
+    assert (in_run != before).any(), "frames 5 and 10 of the synthetic case differ"
+
+
 def test_render_particles_pressure(synthetic_copy):
     rc = render_particles.main([str(synthetic_copy), "--field", "pressure", "--size", "240", "180",
                                 "--frames", "2", "--no-video"])

@@ -74,7 +74,7 @@ def main(argv=None) -> int:
         if moving:  # the moving solids where the run has them at this frame's time
             add_solids(pl, pv, case.solid_surfaces(frames[i].time), moving_only=True)
         pl.add_text(f"t = {frames[i].time:.4f} s", position="upper_left", font_size=12,
-                    color="black", name="time")
+                    color="black", name="time", render=False)
 
     try:
         render_loop(pl, sel, draw, png_for=lambda i: out / f"particles_{frames[i].index:04d}.png",

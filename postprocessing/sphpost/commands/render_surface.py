@@ -35,12 +35,12 @@ def add_water(pl, pv, path, name="water", **material):
     """Load one surface frame and add it with the water material (skip empty ones)."""
     surf = pv.read(path)
     if surf.n_points == 0 or surf.n_cells == 0:
-        pl.remove_actor(name)
+        pl.remove_actor(name, render=False)
         return 0
     if "Normals" in surf.point_data:
         surf.GetPointData().SetActiveNormals("Normals")
     opts = {**WATER, **material}
-    pl.add_mesh(surf, name=name, reset_camera=False, show_scalar_bar=False, **opts)
+    pl.add_mesh(surf, name=name, reset_camera=False, show_scalar_bar=False, render=False, **opts)
     return surf.n_cells
 
 
@@ -115,7 +115,8 @@ def main(argv=None) -> int:
                 raise ValueError(f"{f.path}: {exc}") from exc
             if k == 0:  # below the titles when there are several viewports
                 pl.add_text(f"t = {fr.time:.4f} s", font_size=11, color="black", name="time",
-                            position="upper_left" if len(series) == 1 else "lower_left")
+                            position="upper_left" if len(series) == 1 else "lower_left",
+                            render=False)
 
     try:
         render_loop(pl, sel, draw, png_for=lambda i: out / f"{stem}_{master[i].index:04d}.png",

@@ -79,7 +79,10 @@ def render_loop(pl, frames: Sequence[T], draw: Callable[[T], None], png_for: Cal
                 quiet: bool = False) -> int:
     """Render ``frames`` with the pyvista plotter ``pl``; return the number of frames written.
 
-    ``draw(frame)`` updates the scene; the loop saves ``png_for(frame)`` and appends the
+    ``draw(frame)`` updates the scene without rendering it (``render=False`` on every
+    ``add_mesh``/``add_text``/``remove_actor``: by default pyvista renders the whole scene at
+    each of them, in software GL on a headless machine two or three times a frame); the loop
+    renders once and takes the screenshot. The loop saves ``png_for(frame)`` and appends the
     image to the mp4 ``video`` (None: PNGs only).  The plotter and the writer are closed
     whatever happens.
     """
@@ -90,6 +93,7 @@ def render_loop(pl, frames: Sequence[T], draw: Callable[[T], None], png_for: Cal
     try:
         for fr in progress:
             draw(fr)
+            pl.render()  # the one render of the frame (the screenshot reads the last one)
             img = pl.screenshot(return_img=True)
             png = png_for(fr)
             save_png(png, img)

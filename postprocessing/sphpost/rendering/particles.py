@@ -48,7 +48,7 @@ def add_particles(plotter, pv, data: dict, field: str, clim, radius: float,
     actor = plotter.add_mesh(
         cloud, scalars=title, cmap=cmap, clim=clim, style="points_gaussian",
         render_points_as_spheres=True, emissive=False, point_size=10, name=name,
-        reset_camera=False, show_scalar_bar=scalar_bar,
+        reset_camera=False, show_scalar_bar=scalar_bar, render=False,
         scalar_bar_args={**dict(title=title, vertical=True, position_x=0.88, position_y=0.15,
                                 height=0.7, width=0.07, fmt="%.3g", color="black",
                                 title_font_size=14, label_font_size=12), **(bar_args or {})},

@@ -88,7 +88,7 @@ def add_solids(plotter, pv, surfaces, opacity=0.6, moving_only: bool = False) ->
             continue
         plotter.add_mesh(triangle_mesh(pv, points, faces), color="#8c8c8c", opacity=opacity,
                          name=f"obstacle_{solid.name}", reset_camera=False, smooth_shading=True,
-                         split_sharp_edges=True)
+                         split_sharp_edges=True, render=False)
 
 
 def triangle_mesh(pv, points, faces):
