@@ -42,7 +42,8 @@ fn check(format: &str, solver: &str, (half, end, interval): (&str, &str, &str), 
         set_entry(&cd, "writeCompression", compression);
         let sd = dir.join("system/sphDict");
         set_entry(&sd, "particleSpacing", "0.012");
-        set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+        // each solver with its own settings: WCSPH's continuity density is state to restart
+        set_solver(&dir, solver);
         (tmp, dir)
     };
     let (_a, straight) = setup(end, "off");
@@ -175,7 +176,7 @@ fn restart_at_non_round_write_times_keeps_one_frame_per_folder() {
             set_entry(&cd, "startFrom", "latestTime");
             let sd = dir.join("system/sphDict");
             set_entry(&sd, "particleSpacing", "0.012");
-            set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+            set_solver(&dir, solver);
             (tmp, dir)
         };
         let end = if solver == "dfsph" { "0.06" } else { "0.006" };

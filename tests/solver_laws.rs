@@ -128,7 +128,7 @@ fn one_and_two_threads_give_identical_states() {
             set_entry(&cd, "functions", "{}");
             let sd = dir.join("system/sphDict");
             set_entry(&sd, "particleSpacing", "0.012");
-            set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+            set_solver(&dir, solver);
             set_entry(&sd, "particleShifting", &format!("{{ type {shifting}; }}"));
             let opts = sphwater::app::SolveOptions {
                 threads: Some(threads),

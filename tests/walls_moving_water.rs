@@ -50,7 +50,10 @@ fn box_case(solver: &str, max: &str, fluid: &str) -> (tempfile::TempDir, std::pa
     let sd = dir.join("system/sphDict");
     set_entry(&sd, "particleSpacing", "0.01");
     set_entry(&sd, "surfaceTension", "{ type none; }");
+    set_solver(&dir, solver);
+    // the wall model alone: no wall rule of DFSPH's and no shifting beside the fall
     set_entry(&sd, "pressureSolver", &format!("{{ type {solver}; }}"));
+    set_entry(&sd, "particleShifting", "{ type none; }");
     (tmp, dir)
 }
 
