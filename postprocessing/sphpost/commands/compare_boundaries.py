@@ -99,7 +99,7 @@ def main(argv=None) -> int:
                                         label_font_size=10))
             # upper right: the title takes the middle of the upper edge
             pl.add_text(f"t = {f.time:.3f} s", position="upper_right", font_size=8,
-                        color="black", name="time")
+                        color="black", name="time", render=False)
 
     render_loop(pl, plan, draw, png_for=lambda item: out / f"compare_{item[0].index:04d}.png",
                 describe=lambda item: f"frame {item[0].index} t={item[0].time:.6g}",
