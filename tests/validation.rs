@@ -9,9 +9,10 @@
 //!    standard deviation over the first 0.1 s and over 0.8–1 s is below 10 % of `ρ |g| d`.
 //!    1b. `hydrostaticColumn` with `pressureSolver dfsph`: the time mean of every probe over the
 //!    run within 2 % of `ρ |g| d`, every step's density solve within its tolerance, Archimedes
-//!    on the block within 3 % and the total load the weight within 1 %. DFSPH's pressure of one
-//!    step scatters by about its mean (the solver's tolerance is an average): the standard
-//!    deviations are printed, not held to WCSPH's 10 %.
+//!    on the block within 3 % and the total load the weight within 1 %, and the pressure of
+//!    single steps steady: its standard deviation over 0.5–1 s below 10 % of `ρ |g| d` at every
+//!    probe (the solve's pressure tolerance, `maxPressureError`; with the density tolerance
+//!    alone it scattered by about its mean, 88–107 %).
 //! 2. `damBreakMartinMoyce`: the surge front `Z = x/a` against Martin & Moyce (1952) Table 2
 //!    at `T = t sqrt(2g/a)`; the RMS of `Z_sim − Z_exp` over the 15 measured points is printed
 //!    and must stay under the tolerance stated below, and after the best constant shift of the
@@ -229,7 +230,7 @@ fn hydrostatic_column_dfsph() {
     let (rho0, g, surface) = (1000.0, 9.81, 0.2);
     println!(
         "{} steps (mean dt {:.2e} s), {:.2} density + {:.2} divergence iterations per step, \
-         {} steps above maxError 0.05 %, last density error {:.4} %",
+         {} steps above their tolerance, last density error {:.4} %",
         sum.steps,
         sum.mean_dt,
         st.iterations as f64 / st.steps as f64,
@@ -244,26 +245,31 @@ fn hydrostatic_column_dfsph() {
     assert!(st.density_error <= 5e-4);
     let (probes, rows) = probe_table(&dir);
     assert!(rows.len() > 500, "probe rows: {}", rows.len());
-    // DFSPH's probe pressure scatters by about ρgd from step to step, so a 1 s mean resolves
-    // about 1 % (its standard error, from block means): the mean must be within 2 % of ρgd
-    // plus three standard errors
+    // the mean must be within 2 % of ρgd plus three standard errors (from block means), and
+    // the scatter of single steps over 0.5–1 s below 10 % of ρgd
     println!(
         "{:>22} {:>8} {:>10} {:>10} {:>9} {:>9} {:>9}",
         "probe (m)", "d [m]", "mean [Pa]", "ρgd [Pa]", "err/ρgd", "sd/ρgd", "se/ρgd"
     );
     for (k, xp) in probes.iter().enumerate() {
         let want = rho0 * g * (surface - xp[1]);
-        let (mean, sd) = window_stats(&rows, k, 0.0, 1.0);
+        let (mean, _) = window_stats(&rows, k, 0.0, 1.0);
+        let (_, sd) = window_stats(&rows, k, 0.5, 1.0);
         let se = block_standard_error(&rows, k, 0.0, 1.0) / want;
         let err = mean / want - 1.0;
         let tol = 0.02 + 3.0 * se;
         println!(
-            "({:.3} {:.3} {:.3}) {:>8.3} {mean:>10.1} {want:>10.1} {err:>+9.4} {:>9.3} {se:>9.4}   (tolerance 0.02 + 3 se = {tol:.4})",
+            "({:.3} {:.3} {:.3}) {:>8.3} {mean:>10.1} {want:>10.1} {err:>+9.4} {:>9.3} {se:>9.4}   (tolerances: 0.02 + 3 se = {tol:.4}; sd 0.1)",
             xp[0], xp[1], xp[2], surface - xp[1], sd / want
         );
         assert!(
             err.abs() < tol,
             "probe {k} at {xp:?}: mean off by {err:+.4} of ρgd (tolerance {tol:.4})"
+        );
+        assert!(
+            sd < 0.1 * want,
+            "probe {k} at {xp:?}: single steps scatter by {:.3} of ρgd over 0.5-1 s (tolerance 0.1)",
+            sd / want
         );
     }
     let (_, x) = latest_positions(&dir);

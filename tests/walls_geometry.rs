@@ -25,7 +25,7 @@ use std::sync::Arc;
 const HEADER: &str = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object geometryDict;\n}\n";
 
 /// Time mean of F_y of the `forces` function object `name` over `t0 ≤ t ≤ t1`.
-fn mean_fy(dir: &Path, name: &str, t0: f64, t1: f64) -> (f64, usize) {
+fn mean_fy(dir: &Path, name: &str, t0: f64, t1: f64) -> (f64, f64, usize) {
     let text =
         std::fs::read_to_string(dir.join("postProcessing").join(name).join("0/force.dat")).unwrap();
     let v: Vec<f64> = text
@@ -39,11 +39,14 @@ fn mean_fy(dir: &Path, name: &str, t0: f64, t1: f64) -> (f64, usize) {
         .filter(|r| r[0] >= t0 && r[0] <= t1)
         .map(|r| r[2])
         .collect();
-    (v.iter().sum::<f64>() / v.len() as f64, v.len())
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = (v.iter().map(|f| (f - m) * (f - m)).sum::<f64>() / v.len() as f64).sqrt();
+    (m, sd, v.len())
 }
 
-/// The buoyancy of a submerged mesh sphere, relative to ρ|g|V of the mesh, with `solver`.
-fn sphere_buoyancy(solver: Option<&str>) -> f64 {
+/// The buoyancy of a submerged mesh sphere, relative to ρ|g|V of the mesh, with `solver`, and
+/// the standard deviation of the load's rows, relative to ρ|g|V.
+fn sphere_buoyancy(solver: Option<&str>) -> (f64, f64) {
     let (_tmp, dir) = copy_case("hydrostaticColumn");
     let dx = 0.01;
     let (centre, radius) = ([0.0613, 0.0737, 0.0588], 3.37 * dx);
@@ -68,38 +71,43 @@ fn sphere_buoyancy(solver: Option<&str>) -> f64 {
     }
     let sum = solve(&dir);
     // window fixed before the runs: after 0.2 s of settling, to the end
-    let (fy, rows) = mean_fy(&dir, "blockLoad", 0.2, 0.6);
+    let (fy, sd, rows) = mean_fy(&dir, "blockLoad", 0.2, 0.6);
     let want = 1000.0 * 9.81 * volume;
     let rel = fy / want - 1.0;
     println!(
         "{}: sphere R = 3.37 Δx at {centre:?} ({} triangles, V = {volume:.4e} m³), {} particles, \
          {} steps, backstop {:?}: F_y = {fy:.5} N over {rows} rows (0.2–0.6 s), ρ|g|V = {want:.5} N, \
-         {:+.2} % (tolerance 3 %, goal 1 %)",
+         {:+.2} % (tolerance 3 %, goal 1 %); rows' standard deviation {:.1} % of ρ|g|V",
         solver.unwrap_or("wcsph"),
         t.len(),
         sum.particles,
         sum.steps,
         sum.wall_crossings_by_solid,
-        100.0 * rel
+        100.0 * rel,
+        100.0 * sd / want
     );
     assert!(rows > 100);
-    rel
+    (rel, sd / want)
 }
 
 #[test]
 fn submerged_mesh_sphere_carries_rho_g_v_wcsph() {
-    let rel = sphere_buoyancy(None);
+    let (rel, _) = sphere_buoyancy(None);
     assert!(rel.abs() < 0.03, "buoyancy off by {:+.2} %", 100.0 * rel);
 }
 
 #[test]
 fn submerged_mesh_sphere_carries_rho_g_v_dfsph() {
-    // A converged solve (10× the default's mean tolerance, 5× its worst): at the default the
-    // load on a body in water at rest swings from step to step (a standard deviation of 126 %
-    // of its mean, period 8–20 steps), and a 0.4 s mean measures that swing, not the boundary
-    // (docs/validation.md). The setting was fixed before the runs it reports.
-    let rel = sphere_buoyancy(Some("{ type dfsph; maxError 0.005; maxErrorWorst 0.2; }"));
+    // The default tolerances: the solve's pressure tolerance (maxPressureError) keeps the load
+    // of single steps steady (with the density tolerance alone it swung by 126 % of its mean,
+    // and this test set maxError 0.005 %), so the 0.4 s mean measures the boundary
+    let (rel, sd) = sphere_buoyancy(Some("{ type dfsph; }"));
     assert!(rel.abs() < 0.03, "buoyancy off by {:+.2} %", 100.0 * rel);
+    assert!(
+        sd < 0.1,
+        "the load of single steps scatters by {:.1} % of ρ|g|V (tolerance 10 %)",
+        100.0 * sd
+    );
 }
 
 /// Water pressed by gravity (+x) against the far x wall of a domain `cells` spacings long,

@@ -1,9 +1,9 @@
 //! The cells of the fluid lattice against the solids: which cells are open, which lie wholly
 //! in one solid, and the parts of a cell that solids cut. The fluid seeding
 //! ([`super::seeding`]) fills the open cells only, and the boundary sampling
-//! (`solver::boundary::sampling_cut_cell`) puts one sample in each solid part, so the two
-//! partition space between them: no cell holds more than its own volume of matter, wherever
-//! a face lies relative to the lattice.
+//! (`solver::boundary::sampling_cut_cell`) puts one sample in each solid part (of each octant
+//! where meshes alone cut a cell), so the two partition space between them: no cell holds
+//! more than its own volume of matter, wherever a face lies relative to the lattice.
 //!
 //! The cell of lattice point `min + (i + ½) Δx` is the cube of side Δx around it; here
 //! everything is in lattice units (the domain's corner at 0, one spacing 1).
@@ -104,6 +104,11 @@ impl<'a> LatticeCells<'a> {
     /// The solid parts of cell `c`.
     pub fn parts(&self, c: [i64; 3]) -> Vec<Part> {
         cell_parts(&self.regions, &Cube::cell(c))
+    }
+
+    /// The solid parts of cube `q` (lattice units).
+    pub fn parts_in(&self, q: &Cube) -> Vec<Part> {
+        cell_parts(&self.regions, q)
     }
 
     /// `true` when cell `c` holds no solid (less than [`OPEN_BELOW`] of its volume): the

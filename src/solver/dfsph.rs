@@ -161,7 +161,7 @@ impl<K: KernelSet> Dfsph<K> {
             &mut self.sys.ps.v,
             (&mut self.sys.ps.kappa, !cfg.divergence),
         );
-        dfsph_bender2017::record(&mut self.stats, cfg, dens, div);
+        dfsph_bender2017::record(&mut self.stats, cfg, dt, dens, div);
     }
 }
 

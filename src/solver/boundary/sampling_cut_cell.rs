@@ -14,6 +14,15 @@
 //! lattice. The fluid is seeded in the open cells only, so a cut cell holds its solid part and
 //! no fluid particle: seeding and sampling partition the lattice's cells.
 //!
+//! A cell that meshes alone cut gets one sample per solid part of each of its eight octants
+//! instead. A curved face cuts a cell obliquely, and one point for its part, exact for the
+//! part's volume and first moment, is not exact for the kernel sum a fluid particle half a
+//! spacing away takes of it (the kernel is curved over a cell at h = 2Δx): a submerged mesh
+//! sphere of radius 3–4 Δx, five placements off the lattice, DFSPH converged, carried −1.9 …
+//! −3.4 % of ρ|g|V with one sample per part and carries −0.6 … −1.4 % with the octants
+//! (docs/methods.md, Boundaries). Boxes' cut cells keep one sample per part: their faces are
+//! axis-aligned, and a part is exact along the face.
+//!
 //! A box's part of a cut cell lighter than half a cell is merged with the same box's solid in
 //! the cell behind it ([`MERGE_BELOW`]): the merged sample keeps both parts' volume and first
 //! moment, and no sample sits within a quarter spacing of a box face, where a fluid particle
@@ -87,7 +96,13 @@ pub fn sample(
         };
     });
     let mixed: Vec<usize> = (0..class.len()).filter(|&f| class[f] == MIXED).collect();
-    let parts: Vec<Vec<Part>> = mixed.par_iter().map(|&f| cells.parts(cell_of(f))).collect();
+    // boxes only (owner 0 the domain's exterior): a mesh's part is cut obliquely, and
+    // merged along an axis its sample would leave the normal
+    let is_box = |owner: u16| owner == 0 || matches!(obstacles[owner as usize - 1], Solid::Box(_));
+    let parts: Vec<Vec<Part>> = mixed
+        .par_iter()
+        .map(|&f| quadrature_parts(&cells, cell_of(f), is_box))
+        .collect();
     let part_of: HashMap<usize, usize> = mixed.iter().enumerate().map(|(i, &f)| (f, i)).collect();
     // the centroid of each cell's open part, where it has one
     let open_part: Vec<Option<[f64; 3]>> = mixed
@@ -132,9 +147,6 @@ pub fn sample(
         &idx as &dyn Fn([i64; 3]) -> usize,
         &cell_of as &dyn Fn(usize) -> [i64; 3],
     );
-    // boxes only (owner 0 the domain's exterior): a mesh's part is cut obliquely, and
-    // merged along an axis its sample would leave the normal
-    let is_box = |owner: u16| owner == 0 || matches!(obstacles[owner as usize - 1], Solid::Box(_));
     let merged = merge_light_parts(
         &mixed,
         (&parts, &part_of),
@@ -195,6 +207,25 @@ pub fn sample(
         }
     }
     Ok(out)
+}
+
+/// The parts of cut cell `c` that get a sample each: one per solid, or, where meshes alone
+/// cut the cell (no part `is_box`), one per solid and octant (the module notes).
+fn quadrature_parts(cells: &LatticeCells, c: [i64; 3], is_box: impl Fn(u16) -> bool) -> Vec<Part> {
+    let parts = cells.parts(c);
+    if parts.iter().any(|p| is_box(p.owner)) {
+        return parts;
+    }
+    let cube = Cube::cell(c);
+    let mid = cube.centre();
+    (0..8)
+        .flat_map(|o: usize| {
+            let half = |k: usize| (o >> k) & 1 == 1;
+            let lo = std::array::from_fn(|k| if half(k) { mid[k] } else { cube.lo[k] });
+            let hi = std::array::from_fn(|k| if half(k) { cube.hi[k] } else { mid[k] });
+            cells.parts_in(&Cube { lo, hi })
+        })
+        .collect()
 }
 
 /// The cell offsets `o` in `-reach..=reach` whose gap to the origin cell, per axis

@@ -23,16 +23,21 @@
 //! `p_i = ρ_i (κ_i + κ^v_i)`, the impulse both solvers applied over the step (the pressure
 //! acceleration `−Σ m (κ_i/ρ_i + κ_j/ρ_j)∇W` is WCSPH's `−Σ m (p_i/ρ_i² + p_j/ρ_j²)∇W`).
 //!
-//! Choices beyond the papers, each measured on `cases/hydrostaticColumn` (1 936 particles,
-//! 0.3 s):
+//! Choices beyond the papers, measured on `cases/hydrostaticColumn` unless named:
 //!
 //! * **Wall pressure.** Each wall sample's stiffness `κ_b` is extrapolated from the fluid
 //!   around it in every sweep ([`super::wall_pressure_band2018`], Band et al. 2018); α keeps the
 //!   mirrored diagonal (`G^b` twice, as if `κ_b` followed `κ_i`). With Akinci's one-sided term
 //!   alone (`κ_b = 0`, SPlisHSPlasH's choice) the near-wall particles carry twice the pressure:
-//!   probe means 0.5 Δx off the floor +34 %, in a corner +157 %. The earlier mirror `κ_b = κ_i +
-//!   g·(x_b − x_i)` was right at rest but held films falling along a wall (0.86 g) and a layer
-//!   under a lid (0.53 g); now both fall at g (`tests/walls_moving_water.rs`).
+//!   probe means 0.5 Δx off the floor +34 %, in a corner +157 %. Films falling along a wall
+//!   and a layer under a lid fall at g (`tests/walls_moving_water.rs`).
+//! * **Pressure tolerance** (`maxPressureError`). The constant-density solve also stops only
+//!   once its average error is at most `maxPressureError |g|Δt²/Δx`: a residual ε left in a
+//!   step carries a pressure of order `ρ0 ε Δx²/Δt²` into the next, so this bounds it by a
+//!   fraction of one layer's hydrostatic head `ρ0|g|Δx`. At a `maxError` comparable with the
+//!   compression gravity makes in one step (`|g|Δt²/Δx`) the solve alternated between steps at
+//!   `minIterations` and single steps of many, a limit cycle: water at rest swung, probes by
+//!   about their mean (docs/methods.md, the table).
 //! * **Worst particle.** The constant-density solve also stops only once no particle is
 //!   compressed by more than `maxErrorWorst` (the max-norm of the same residual): the average
 //!   alone let single particles stay compressed by 1.1–1.65 % in `cases/damBreakCylinder`
@@ -40,51 +45,31 @@
 //! * **Warm start** (SPlisHSPlasH's rule): half the last step's summed stiffness is applied
 //!   first, to the particles that the current velocities compress only; the iterations then add
 //!   non-negative increments (`ρ*` clamped at ρ0, `Dρ/Dt` at 0). The full sum with increments of
-//!   either sign (a projected Jacobi iteration) is more accurate while it lasts but diverges
-//!   within 6 steps at relaxation 1 (0.85 too); without the half and the restriction a
-//!   stiffness no longer needed is applied step after step and pumps the fluid apart.
+//!   either sign (projected Jacobi) diverges at relaxation 1 and swings at 0.5; without the
+//!   half and the restriction an unneeded stiffness is applied step after step and pumps the
+//!   fluid apart (docs/methods.md).
 //! * The divergence-free solver leaves particles with fewer than 20 fluid and boundary
 //!   neighbours alone (as SPlisHSPlasH does), where `Dρ/Dt` of a splash is not a compression,
-//!   **unless a boundary sample is among them**: a thin sheet or a splash running into a wall
-//!   has too few neighbours to be counted and too low a density for the constant-density
-//!   solver (ρ* clamped at ρ0) to push it back, and it crossed the wall (`tests/solver_laws.rs`:
-//!   a sheet two particles thick thrown at a wall, 8 crossings before, none now). Measured on
-//!   `cases/damBreakLobovsky` (1.25 s): crossings caught by the backstop 1 175 → 983 (to
-//!   0.75 s: 321), sensor 1's largest pressure up to t* = 4 13.6 → 6.2 ρgH, the impact times
-//!   within 1.7 % of the experiment's; the hydrostatic column's probes stay within 2 %.
+//!   **unless a boundary sample is among them**: a thin sheet running into a wall is otherwise
+//!   too sparse for either solver to push back, and crossed it (`tests/solver_laws.rs`).
 //! * **No warm start in a deficient neighbourhood.** A particle counted only because it touches
-//!   a wall starts its divergence solve from zero. Its first boundary sample enters at the edge
-//!   of the support, where `∇W` is tiny, and the stiffness that stops its approach through that
-//!   gradient is huge; warm-started a step later, with more samples inside the support, half of
-//!   it threw the particle off the wall (`tests/solver_laws.rs`: lone droplets thrown
-//!   obliquely at a wall left it up to 47× faster than they came; never faster now). On
-//!   `cases/damBreakLobovsky` with particle shifting one droplet went from 1.9 to 17.6 m/s in
-//!   one step, the CFL step fell 4× and the constant-density solver's `κ ∝ 1/Δt²` put a spike
-//!   on every sensor (peaks 19.8, 15.3, 6.1, 5.6 ρgH; without the warm start 4.8, 4.1, 2.1,
-//!   0.59).
-//! * **Holding expanded particles off the walls** (`holdOffWalls`, off by default): the
-//!   divergence-free solver also drives the wall part of an expanded particle's `Dρ/Dt` to
-//!   zero near a wall ([`super::hold_off_walls`], where the rule and its measurements are).
+//!   a wall starts its divergence solve from zero: its first sample enters at the edge of the
+//!   support, where `∇W` is tiny and the stiffness that stops it huge, and half of that a step
+//!   later threw it off the wall (`tests/solver_laws.rs`; docs/methods.md).
+//! * **Holding expanded particles off the walls** (`holdOffWalls`): the rule and its
+//!   measurements are in [`super::hold_off_walls`].
 //! * **Cached pair factors.** The positions do not move during the solves, so the density pass
-//!   stores `m ∂W/∂r / r` beside each neighbour-list entry and every sweep reads it instead of a
-//!   square root and a kernel evaluation: measured on `cases/damBreak`, the sweeps 2.6× faster
-//!   and the step 1.7×. The factor is stored in 16 bits ([`PairCodec`]: its magnitude with
-//!   10 mantissa bits and 6 exponent bits, relative error ≤ 2⁻¹¹ ≈ 0.05 %), 2 bytes per pair
-//!   (~66 B per particle) instead of 4; the gradient sums and α are formed from the stored
-//!   (rounded) factors, so the solves see one consistent discretisation.
+//!   stores `m ∂W/∂r / r` beside each neighbour-list entry, in 16 bits ([`PairCodec`]), and
+//!   every sweep reads it instead of a square root and a kernel evaluation (docs/performance.md);
+//!   the gradient sums and α are formed from the stored (rounded) factors, so the solves see
+//!   one consistent discretisation.
 //!
 //! The convergence tests are averages over all particles of the compression,
-//! `mean(max(ρ*_i − ρ0, 0))/ρ0 ≤ maxError` and `Δt · mean(max(Dρ_i/Dt, 0))/ρ0 ≤ maxErrorV`, the
-//! measures of SPlisHSPlasH's `maxError` and `maxErrorV`, and the largest compression
-//! `max(ρ*_i − ρ0, 0)/ρ0 ≤ maxErrorWorst`. Per-particle sums are gathered in
-//! neighbour-list order and the averages summed per chunk in chunk order, so the result does not
-//! depend on the number of threads.
-//!
-//! Limitation: an average tolerance lets the pressure of one step differ much from the next.
-//! In the resting column the particles keep moving at |v|rms ≈ 0.05–0.15 m/s after 0.1 s
-//! (WCSPH: 0.026 m/s at 0.3 s; SPlisHSPlasH 2.19 DFSPH with volume maps in the same column:
-//! 0.1 m/s), and a probe's pressure from one step to the next scatters by about its mean; the
-//! time means are within 2 % of ρgd plus three standard errors (`tests/validation.rs`).
+//! `mean(max(ρ*_i − ρ0, 0))/ρ0 ≤ min(maxError, maxPressureError |g|Δt²/Δx)` and `Δt ·
+//! mean(max(Dρ_i/Dt, 0))/ρ0 ≤ maxErrorV` (SPlisHSPlasH's measures), and the largest compression
+//! `max(ρ*_i − ρ0, 0)/ρ0 ≤ maxErrorWorst`. Per-particle sums are gathered in neighbour-list
+//! order and the averages summed per chunk in chunk order, so the result does not depend on
+//! the number of threads.
 
 pub use super::pair_codec::PairCodec;
 use super::wall_pressure_band2018::WallPressure;
@@ -105,6 +90,7 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
         citation: "Bender & Koschier 2015, Algorithms 1–3; Bender & Koschier 2017, sec. 4",
         params: &[
             param("maxError", "%", Value(0.05), Range::Positive, "average density error of the constant-density solver, per cent of ρ0"),
+            param("maxPressureError", "ρ0|g|Δx", Value(0.05), Range::Positive, "average density error of the constant-density solver as a pressure, in units of one particle layer's hydrostatic head ρ0|g|Δx (with maxError; the density tolerance is maxPressureError |g|Δt²/Δx)"),
             param("maxErrorWorst", "%", Value(1.0), Range::Positive, "largest density error of any particle in the constant-density solver, per cent of ρ0 (with maxError)"),
             param("maxErrorV", "%", Value(0.1), Range::Positive, "average divergence error Δt·Dρ/Dt of the divergence-free solver, per cent of ρ0"),
             param("minIterations", "-", Value(2.0), Range::Count, "least iterations of the constant-density solver"),
@@ -115,7 +101,7 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
             param("holdOffWalls", "bool", Value(0.0), Range::Any, "an expanded particle (ρ < ρ0) nearer a wall than half a spacing does not approach it further: the divergence-free solver also drives the wall part of its Dρ/Dt to zero (yes/no)"),
         ],
     },
-    build: |p, _| {
+    build: |p, ctx| {
         let min = p.get_or("minIterations", 2.0) as u32;
         let max = p.get_or("maxIterations", 100.0) as u32;
         if min > max {
@@ -126,6 +112,12 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
         }
         Ok(PressureSolver::Dfsph(Dfsph {
             max_error: p.get_or("maxError", 0.05) * 0.01,
+            // no gravity: no hydrostatic head to measure the pressure by, maxError alone
+            pressure_error_rate: if ctx.g > 0.0 {
+                p.get_or("maxPressureError", 0.05) * ctx.g / ctx.spacing
+            } else {
+                f64::INFINITY
+            },
             max_error_worst: p.get_or("maxErrorWorst", 1.0) * 0.01,
             max_error_v: p.get_or("maxErrorV", 0.1) * 0.01,
             min_iterations: min,
@@ -141,15 +133,16 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
 /// DFSPH's parameters, as chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dfsph {
-    /// Tolerance of the average density error, a fraction of ρ0.
+    /// Tolerances of the constant-density solver (fractions of ρ0): the average and the
+    /// largest density error.
     pub max_error: f64,
-    /// Tolerance of the largest density error of any particle, a fraction of ρ0.
     pub max_error_worst: f64,
+    /// `maxPressureError |g|/Δx` [1/s²] ([`Dfsph::density_tolerance`]; infinite without gravity).
+    pub pressure_error_rate: f64,
     /// Tolerance of the average `Δt Dρ/Dt`, a fraction of ρ0.
     pub max_error_v: f64,
-    /// Least iterations of the constant-density solver.
+    /// Least and most iterations of the constant-density solver.
     pub min_iterations: u32,
-    /// Most iterations of the constant-density solver.
     pub max_iterations: u32,
     /// Most iterations of the divergence-free solver.
     pub max_iterations_v: u32,
@@ -159,6 +152,15 @@ pub struct Dfsph {
     pub warm_start: bool,
     /// Expanded particles within half a spacing of a wall do not approach it further.
     pub hold_off_walls: bool,
+}
+
+impl Dfsph {
+    /// The constant-density solver's tolerance on the average density error for step `dt`,
+    /// a fraction of ρ0: `min(maxError, maxPressureError |g|Δt²/Δx)`.
+    pub fn density_tolerance(&self, dt: Real) -> f64 {
+        let dt = dt as f64;
+        self.max_error.min(self.pressure_error_rate * dt * dt)
+    }
 }
 
 /// Neighbours below which the divergence-free solver leaves a particle with no boundary
@@ -681,7 +683,7 @@ impl System<'_> {
         let inv_dt2 = 1.0 / (dt * dt);
         let norm = (1.0 / rho0 as f64, 1.0 / rho0 as f64);
         let limits = (
-            cfg.max_error,
+            cfg.density_tolerance(dt),
             cfg.max_error_worst,
             cfg.min_iterations,
             cfg.max_iterations,
@@ -777,8 +779,8 @@ fn percentiles(buf: &mut [Real], err: &[Real], scale: f64) -> (f64, f64) {
     (at(0.999), at(0.99))
 }
 
-/// Records one step's solves in the run's statistics.
-pub fn record(stats: &mut SolverStats, cfg: &Dfsph, density: Solve, divergence: Solve) {
+/// Records one step's solves (of step `dt`) in the run's statistics.
+pub fn record(stats: &mut SolverStats, cfg: &Dfsph, dt: Real, density: Solve, divergence: Solve) {
     stats.steps += 1;
     stats.iterations += density.iterations as u64;
     stats.iterations_v += divergence.iterations as u64;
@@ -792,7 +794,7 @@ pub fn record(stats: &mut SolverStats, cfg: &Dfsph, density: Solve, divergence: 
     {
         *m = m.max(v);
     }
-    if density.mean > cfg.max_error || density.worst > cfg.max_error_worst {
+    if density.mean > cfg.density_tolerance(dt) || density.worst > cfg.max_error_worst {
         stats.unconverged += 1;
     }
 }

@@ -22,20 +22,20 @@
 //!   al.'s switch to Shepard weights for an ill-conditioned moment matrix, and varies smoothly.
 //!   At rest the solve then finds the fluid stiffness that balances these walls (measured in
 //!   `docs/methods.md`: the resting column's probes within 2 %).
-//! * The weight of the fluid beside the wall as a floor: in the density solve a sample's
-//!   stiffness is at least `o_b = g_b·(x_b − Σ_f c_bf x_f)` (`g_b = g − a_b`, `a_b` the
-//!   acceleration of a moving solid), the hydrostatic rise from the fluid the fit sees to the
-//!   sample, Adami, Hu & Adams (2012), eq. 27, along the directions the fit does not span
-//!   (where it spans them, `Σ_f c_bf x_f = x_b` and `o_b = 0`). It matters below a sheet one
-//!   particle thick on a floor: the solve gives its particles no stiffness (they are expanded,
-//!   a free surface), so the fit gives the floor none, and the sheet sank into the floor under
-//!   its weight until its summed density reached ρ0 (the backstop's crossings in the Lobovsky
-//!   case's surge). In the bulk the fit is far above the floor, which then changes nothing; as
-//!   an offset added everywhere it lowered the near-wall fluid's stiffness (a resting column's
-//!   corner probe −2.2 %, a submerged sphere's buoyancy −4.7 %). The divergence solve has no
-//!   gravity, and its floor is 0.
-//! * No suction: the solve applies `max(κ_b, floor)`, the floor ≥ 0. The unclamped total is kept per sample and
-//!   each sweep applies the change of its clamped value.
+//! * The weight of the fluid between the fit and the sample: in the density solve a sample's
+//!   stiffness is `κ_b = Σ_f c_bf κ_f + o_b`, `o_b = g_b·(x_b − Σ_f c_bf x_f)` (`g_b = g −
+//!   a_b`, `a_b` the acceleration of a moving solid): the fit of the fluid's stiffness carried
+//!   hydrostatically to the sample's level, `Σ_f c_bf (κ_f + g_b·(x_b − x_f))` (`Σ_f c_bf = 1`),
+//!   Adami, Hu & Adams (2012), eq. 27, along the directions the fit does not span (where it
+//!   spans them, `Σ_f c_bf x_f = x_b` and `o_b = 0`). So the extrapolation is exact for any
+//!   hydrostatic field, on floors (`o_b > 0`) and under lids and overhangs (`o_b < 0`) alike:
+//!   without `o_b` the ridge's Shepard limit reads the fluid's stiffness half a layer away, low
+//!   above a body and high below it (a submerged block's buoyancy +6.3 % in a converged solve).
+//!   It also keeps a sheet one particle thick on a floor up: its expanded particles get no
+//!   stiffness, and the floor's `o_b` alone carries its weight. In free fall `κ ≡ 0`, and the
+//!   lid's `o_b < 0` is clamped away (below). The divergence solve has no gravity, and no `o_b`.
+//! * No suction: the solve applies `max(Σ_f c_bf κ_f + o_b, 0)`. The unclamped total is kept
+//!   per sample and each sweep applies the change of its clamped value.
 //!
 //! Within the solves only the increments matter: a sweep's fluid increments `Δκ_f` move each
 //! sample by `Σ_f c_bf Δκ_f`. The per-sample sums run over the fluid grid in its order, so the
@@ -73,10 +73,10 @@ struct Chunk {
     applied: Vec<Real>,
     /// The last sweep's applied change.
     delta: Vec<Real>,
-    /// The hydrostatic floor `max(o_b, 0)` of the density solve [m²/s²].
+    /// The hydrostatic offset `o_b` of the density solve [m²/s²].
     offset: Vec<Real>,
-    /// The floor of the running solve.
-    floor: Vec<Real>,
+    /// The offset of the running solve (`o_b` or 0).
+    active_offset: Vec<Real>,
 }
 
 /// The extrapolation weights of this step's active samples and their stiffness in the solves.
@@ -167,23 +167,23 @@ impl WallPressure {
                 }
                 let gb = g - accel.get(s as usize).copied().unwrap_or_else(Vec3::zeros);
                 let o = -(0..3).map(|q| gb[q] as f64 * moved[q]).sum::<f64>() * h as f64;
-                c.offset.push(o.max(0.0) as Real);
+                c.offset.push(o as Real);
             }
             c.start.push(c.fluid.len() as u32);
             let n = c.ids.len();
             c.total.resize(n, 0.0);
             c.applied.resize(n, 0.0);
             c.delta.resize(n, 0.0);
-            c.floor.resize(n, 0.0);
+            c.active_offset.resize(n, 0.0);
         });
     }
 
-    /// Starts a solve: the running totals at zero, nothing applied yet; the floor the
-    /// hydrostatic one (`hydrostatic`, the density solve, whose unit of κ is 1) or zero.
+    /// Starts a solve: the running totals at zero, nothing applied yet; the offset the
+    /// hydrostatic `o_b` (`hydrostatic`, the density solve, whose unit of κ is 1) or zero.
     pub fn begin(&mut self, hydrostatic: bool) {
         self.chunks.par_iter_mut().for_each(|c| {
             for l in 0..c.ids.len() {
-                c.floor[l] = if hydrostatic { c.offset[l] } else { 0.0 };
+                c.active_offset[l] = if hydrostatic { c.offset[l] } else { 0.0 };
                 c.total[l] = 0.0;
                 c.applied[l] = 0.0;
                 c.delta[l] = 0.0;
@@ -203,7 +203,7 @@ impl WallPressure {
                     s += w * q[f] * rho[f];
                 }
                 c.total[l] += s;
-                let now = c.total[l].max(c.floor[l]);
+                let now = (c.total[l] + c.active_offset[l]).max(0.0);
                 c.delta[l] = now - c.applied[l];
                 c.applied[l] = now;
             }
@@ -247,7 +247,7 @@ impl WallPressure {
                         + c.applied.capacity()
                         + c.delta.capacity()
                         + c.offset.capacity()
-                        + c.floor.capacity())
+                        + c.active_offset.capacity())
                         * 4
             })
             .sum();
@@ -271,7 +271,8 @@ mod tests {
     type Field<'a> = &'a dyn Fn(&Vec3) -> Real;
 
     /// The lattice fluid above a floor sample, which sees one fluid layer across the wall: a κ
-    /// linear along the wall is returned at the sample, a κ varying across it at the layer.
+    /// linear along the wall is returned at the sample, a κ varying across it at the layer;
+    /// with gravity in the density solve, the hydrostatic κ at the sample itself.
     #[test]
     fn the_fit_is_exact_for_hydrostatic_and_zero_stiffness() {
         let dx = 0.01;
@@ -317,5 +318,17 @@ mod tests {
             println!("κ_b = {got:.5} m²/s², expected {want:.5} (tolerance 2e-3 relative)");
             assert!((got - want).abs() <= 2e-3 * want.abs());
         }
+        // with gravity: the hydrostatic field carried to the sample, half a spacing below the
+        // fluid's first layer (the fit alone returns that layer's value, 0.5 Δx short)
+        wp.prepare(&k, &grid, &b, &x, &bl, Vec3::new(0.0, -9.81, 0.0), &[]);
+        let q: Vec<Real> = x.iter().map(|p| 9.81 * (0.2 - p.y)).collect();
+        wp.begin(true);
+        wp.update(&q, &rho);
+        wp.finish(1.0, true);
+        let (got, want) = (wp.kappa_b[0], 9.81 * (0.2 - xb.y));
+        println!(
+            "with gravity: κ_b = {got:.5} m²/s², hydrostatic {want:.5} (tolerance 1e-3 relative)"
+        );
+        assert!((got - want).abs() <= 1e-3 * want);
     }
 }
