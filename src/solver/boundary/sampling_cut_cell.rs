@@ -19,7 +19,7 @@
 //! part's volume and first moment, is not exact for the kernel sum a fluid particle half a
 //! spacing away takes of it (the kernel is curved over a cell at h = 2Δx): a submerged mesh
 //! sphere of radius 3–4 Δx, five placements off the lattice, DFSPH converged, carried −1.9 …
-//! −3.4 % of ρ|g|V with one sample per part and carries −0.6 … −1.4 % with the octants
+//! −3.4 % of ρ|g|V with one sample per part and carries −0.6 … −1.5 % with the octants
 //! (docs/methods.md, Boundaries). Boxes' cut cells keep one sample per part: their faces are
 //! axis-aligned, and a part is exact along the face.
 //!
