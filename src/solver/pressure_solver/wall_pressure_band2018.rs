@@ -75,8 +75,6 @@ struct Chunk {
     delta: Vec<Real>,
     /// The hydrostatic offset `o_b` of the density solve [m²/s²].
     offset: Vec<Real>,
-    /// The offset of the running solve (`o_b` or 0).
-    active_offset: Vec<Real>,
 }
 
 /// The extrapolation weights of this step's active samples and their stiffness in the solves.
@@ -88,6 +86,8 @@ pub struct WallPressure {
     /// Per sample: the stiffness `κ_b` [m²/s²] the last step's solves applied (both together),
     /// 0 for samples no fluid reached; the wall loads read it.
     pub kappa_b: Vec<Real>,
+    /// The running solve adds `o_b` (the density solve) or not.
+    hydrostatic: bool,
 }
 
 impl WallPressure {
@@ -174,16 +174,15 @@ impl WallPressure {
             c.total.resize(n, 0.0);
             c.applied.resize(n, 0.0);
             c.delta.resize(n, 0.0);
-            c.active_offset.resize(n, 0.0);
         });
     }
 
     /// Starts a solve: the running totals at zero, nothing applied yet; the offset the
     /// hydrostatic `o_b` (`hydrostatic`, the density solve, whose unit of κ is 1) or zero.
     pub fn begin(&mut self, hydrostatic: bool) {
+        self.hydrostatic = hydrostatic;
         self.chunks.par_iter_mut().for_each(|c| {
             for l in 0..c.ids.len() {
-                c.active_offset[l] = if hydrostatic { c.offset[l] } else { 0.0 };
                 c.total[l] = 0.0;
                 c.applied[l] = 0.0;
                 c.delta[l] = 0.0;
@@ -194,6 +193,7 @@ impl WallPressure {
     /// One sweep: the fluid increments `Δκ_f = q_f ρ_f` (in the solve's units) move every
     /// sample's total by `Σ_f c_bf Δκ_f`; `delta` becomes the change of the clamped total.
     pub fn update(&mut self, q: &[Real], rho: &[Real]) {
+        let hydrostatic = self.hydrostatic;
         self.chunks.par_iter_mut().for_each(|c| {
             for l in 0..c.ids.len() {
                 let (a, e) = (c.start[l] as usize, c.start[l + 1] as usize);
@@ -203,7 +203,8 @@ impl WallPressure {
                     s += w * q[f] * rho[f];
                 }
                 c.total[l] += s;
-                let now = (c.total[l] + c.active_offset[l]).max(0.0);
+                let offset = if hydrostatic { c.offset[l] } else { 0.0 };
+                let now = (c.total[l] + offset).max(0.0);
                 c.delta[l] = now - c.applied[l];
                 c.applied[l] = now;
             }
@@ -246,8 +247,7 @@ impl WallPressure {
                         + c.total.capacity()
                         + c.applied.capacity()
                         + c.delta.capacity()
-                        + c.offset.capacity()
-                        + c.active_offset.capacity())
+                        + c.offset.capacity())
                         * 4
             })
             .sum();
