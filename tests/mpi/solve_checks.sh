@@ -20,6 +20,7 @@ check_ranks() {
     local case=$1 name=$2 spacing=$3 solver=$4 base="$tmp/$2"
     shift 4
     cp -r "cases/$case" "$base"
+    "$base/Allclean"  # a shipped case the user has run holds time folders of its own settings
     sed -i "s/^particleSpacing .*/particleSpacing $spacing;/" "$base/system/sphDict"
     python3 tests/set_solver.py "$base/system/sphDict" "$solver"
     sed -i 's/^endTime .*/endTime 0.03;/; s/^writeInterval .*/writeInterval 0.01;/' "$base/system/controlDict"
@@ -54,6 +55,7 @@ echo "restart: 3 ranks to 0.02 s, 2 ranks to 0.03 s: identical to the serial run
 # the case's Allrun-parallel: the solver on 2 ranks, then the surfaces
 case="$tmp/allrun"
 cp -r cases/damBreak "$case"
+"$case/Allclean"
 cp "$tmp/wcsph/system/sphDict" "$tmp/wcsph/system/controlDict" "$case/system/"
 SPHWATER_BIN="$PWD/target/release" NP=2 "$case/Allrun-parallel" -q > /dev/null
 for t in 0 0.01 0.02 0.03; do diff -r -q "$tmp/wcsph.serial/$t" "$case/$t"; done
