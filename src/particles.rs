@@ -28,6 +28,9 @@ pub struct ParticleSet {
     /// Summed divergence stiffness κ^v [m²/s²] of the last divergence-free solve (implicit
     /// solvers only, else empty); the pressure is `ρ (κ + κ^v)`.
     pub kappa_v: Vec<Real>,
+    /// Summed stiffness κ of the constant-density solve before the last (implicit solvers
+    /// only, else empty): the warm start's bound on a jump.
+    pub kappa_prev: Vec<Real>,
 }
 
 impl ParticleSet {
@@ -50,7 +53,7 @@ impl ParticleSet {
     /// Makes room for `len` particles in every attribute (`kappa`s too when `implicit`), or
     /// names the bytes of all of them that could not be allocated.
     pub fn try_reserve(&mut self, len: usize, implicit: bool) -> Result<(), AllocError> {
-        let per = 12 + 12 + 4 + 4 + 4 + if implicit { 8 } else { 0 };
+        let per = 12 + 12 + 4 + 4 + 4 + if implicit { 12 } else { 0 };
         let all = AllocError {
             what: "the particle arrays",
             bytes: len.saturating_mul(per),
@@ -66,6 +69,7 @@ impl ParticleSet {
             if implicit {
                 reserve(&mut self.kappa, len, w, len)?;
                 reserve(&mut self.kappa_v, len, w, len)?;
+                reserve(&mut self.kappa_prev, len, w, len)?;
             }
             Ok(())
         })();
@@ -78,7 +82,7 @@ impl ParticleSet {
         permute(perm, &mut self.rho, &mut scratch.s);
         permute(perm, &mut self.p, &mut scratch.s);
         permute(perm, &mut self.id, &mut scratch.u);
-        for a in [&mut self.kappa, &mut self.kappa_v] {
+        for a in [&mut self.kappa, &mut self.kappa_v, &mut self.kappa_prev] {
             if !a.is_empty() {
                 permute(perm, a, &mut scratch.s);
             }
@@ -89,7 +93,7 @@ impl ParticleSet {
         self.x.capacity() * 12
             + self.v.capacity() * 12
             + (self.rho.capacity() + self.p.capacity() + self.id.capacity()) * 4
-            + (self.kappa.capacity() + self.kappa_v.capacity()) * 4
+            + (self.kappa.capacity() + self.kappa_v.capacity() + self.kappa_prev.capacity()) * 4
     }
 }
 

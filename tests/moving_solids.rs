@@ -221,7 +221,10 @@ fn a_box_pushed_through_water_at_rest_meets_drag_and_no_particle_crosses_it() {
 #[test]
 fn water_next_to_a_piston_moves_at_the_piston_speed() {
     let u = 0.2;
-    for solver in ["wcsph", "dfsph"] {
+    // the third: DFSPH with the warm start in the fluid's interior, whose bound keeps the
+    // piston's starting impulse from being applied again (0.136 m/s without it)
+    let interior = "dfsph; warmStartInterior yes; warmStartFraction 0.8";
+    for solver in ["wcsph", "dfsph", interior] {
         let (_t, dir) = copy_case("hydrostaticColumn");
         std::fs::write(
             dir.join("system/geometryDict"),

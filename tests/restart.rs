@@ -67,8 +67,8 @@ fn check(format: &str, solver: &str, (half, end, interval): (&str, &str, &str), 
     );
     assert!(s2.restarted);
     let mut fields = vec!["positions", "U", "rho", "p", "origId"];
-    if solver == "dfsph" {
-        fields.extend(["kappa", "kappaV"]);
+    if solver.starts_with("dfsph") {
+        fields.extend(["kappa", "kappaV", "kappaPrev"]);
     }
     let lag = Path::new(end).join("lagrangian/water");
     for f in fields {
@@ -114,6 +114,12 @@ fn restart_is_bit_identical_dfsph_ascii() {
 #[test]
 fn restart_is_bit_identical_dfsph_binary() {
     check("binary", "dfsph", DFSPH_TIMES, false);
+}
+
+#[test]
+fn restart_is_bit_identical_dfsph_warm_start_interior() {
+    // the interior warm start reads the stiffness of the step before the last (`kappaPrev`)
+    check("binary", "dfsph-interior", DFSPH_TIMES, false);
 }
 
 #[test]

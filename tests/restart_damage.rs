@@ -391,8 +391,8 @@ fn binary_byte_count_and_closing_bracket_are_exact() {
 #[test]
 fn non_finite_values_are_rejected_with_file_entry_and_line() {
     let tmp = tempfile::tempdir().unwrap();
-    // ascii tokens typed into a scalar field, any of rho, p, kappa, kappaV
-    for name in ["rho", "p", "kappa", "kappaV"] {
+    // ascii tokens typed into a scalar field, any of rho, p, kappa, kappaV, kappaPrev
+    for name in ["rho", "p", "kappa", "kappaV", "kappaPrev"] {
         for bad in ["nan", "NaN", "inf", "-inf", "Infinity", "1e39"] {
             let p = tmp.path().join(name);
             write_field(&p, LOC, name, WriteFormat::Ascii, false, &rhos(6)).unwrap();

@@ -164,5 +164,6 @@ pub(super) fn share(ps: ParticleSet, rank: usize, size: usize) -> ParticleSet {
         id: pick(&ps.id, rank, size),
         kappa: pick(&ps.kappa, rank, size),
         kappa_v: pick(&ps.kappa_v, rank, size),
+        kappa_prev: pick(&ps.kappa_prev, rank, size),
     }
 }

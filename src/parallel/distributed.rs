@@ -120,6 +120,7 @@ impl<'c> Decomposed<'c> {
         if !implicit {
             particles.kappa.clear();
             particles.kappa_v.clear();
+            particles.kappa_prev.clear();
         }
         if implicit && particles.kappa.len() != n {
             // a fresh start's warm start, as the serial stepper makes it: κ = p/ρ
@@ -130,6 +131,10 @@ impl<'c> Decomposed<'c> {
         }
         if implicit && particles.kappa_v.len() != n {
             particles.kappa_v = vec![0.0; n];
+        }
+        if implicit && particles.kappa_prev.len() != n {
+            // as the serial stepper: no jump behind the start's stiffness
+            particles.kappa_prev = particles.kappa.clone();
         }
         let cells: Vec<[usize; 3]> = particles.x.iter().map(|x| lattice.coords(x)).collect();
         let boxes = rcb::bisect(comm, full, &cells);
@@ -430,6 +435,7 @@ fn reserve_exact(ps: &mut ParticleSet, n: usize, implicit: bool) {
     if implicit {
         ps.kappa.reserve_exact(n);
         ps.kappa_v.reserve_exact(n);
+        ps.kappa_prev.reserve_exact(n);
     }
 }
 
@@ -446,6 +452,7 @@ fn select(ps: &ParticleSet, keep: &[bool], implicit: bool) -> ParticleSet {
         if implicit {
             out.kappa.push(ps.kappa[i]);
             out.kappa_v.push(ps.kappa_v[i]);
+            out.kappa_prev.push(ps.kappa_prev[i]);
         }
     }
     out
@@ -465,6 +472,7 @@ fn retain(ps: &mut ParticleSet, keep: &[bool]) {
     if !ps.kappa.is_empty() {
         keep_in(&mut ps.kappa, keep);
         keep_in(&mut ps.kappa_v, keep);
+        keep_in(&mut ps.kappa_prev, keep);
     }
 }
 

@@ -120,13 +120,13 @@ impl CellBox {
 }
 
 /// Bytes of one packed particle: x, v (3 × f32 each), ρ, p, id, and for an implicit solver κ,
-/// κ^v.
+/// κ^v and the κ before the last.
 fn packed_len(implicit: bool) -> usize {
-    36 + if implicit { 8 } else { 0 }
+    36 + if implicit { 12 } else { 0 }
 }
 
 /// Appends particle `i` of `ps` to `buf` (little-endian, the fields of [`packed_len`]; κ and
-/// κ^v when `implicit`, and `ps` then has them).
+/// κ^v and the previous κ when `implicit`, and `ps` then has them).
 fn pack(ps: &ParticleSet, i: usize, implicit: bool, buf: &mut Vec<u8>) {
     for c in ps.x[i].iter().chain(ps.v[i].iter()) {
         buf.extend_from_slice(&c.to_le_bytes());
@@ -137,6 +137,7 @@ fn pack(ps: &ParticleSet, i: usize, implicit: bool, buf: &mut Vec<u8>) {
     if implicit {
         buf.extend_from_slice(&ps.kappa[i].to_le_bytes());
         buf.extend_from_slice(&ps.kappa_v[i].to_le_bytes());
+        buf.extend_from_slice(&ps.kappa_prev[i].to_le_bytes());
     }
 }
 
@@ -153,6 +154,7 @@ fn unpack(buf: &[u8], implicit: bool, ps: &mut ParticleSet) {
         if implicit {
             ps.kappa.push(real(b, 9));
             ps.kappa_v.push(real(b, 10));
+            ps.kappa_prev.push(real(b, 11));
         }
     }
 }

@@ -10,7 +10,7 @@
 //! ```
 
 use super::fluid_system::{delegate_to_system, FluidSystem};
-use super::pressure_solver::{dfsph_bender2017, hold_off_walls, PressureSolver, SolverStats};
+use super::pressure_solver::{self, dfsph_bender2017, hold_off_walls, PressureSolver, SolverStats};
 use super::{Halo, Setup, SolverError, Stepper, CELL_FRACTION, CHUNK};
 use crate::kernel::KernelSet;
 use crate::math::Real;
@@ -54,6 +54,11 @@ impl<K: KernelSet> Dfsph<K> {
         if particles.kappa_v.len() != n {
             particles.kappa_v.clear();
             particles.kappa_v.resize(n, 0.0);
+        }
+        if particles.kappa_prev.len() != n {
+            // a fresh start, or a time folder written before `kappaPrev`: no jump behind it
+            particles.kappa_prev.clear();
+            particles.kappa_prev.extend_from_slice(&particles.kappa);
         }
         let sys = FluidSystem::new(setup, particles, CELL_FRACTION, false)?;
         let mut work = dfsph_bender2017::Work::default();
@@ -144,7 +149,7 @@ impl<K: KernelSet> Dfsph<K> {
                 &mut self.sys.ps.kappa_v,
             )
         } else {
-            dfsph_bender2017::Solve::default()
+            pressure_solver::Solve::default()
         };
         self.sys
             .ps
@@ -159,9 +164,13 @@ impl<K: KernelSet> Dfsph<K> {
             dt,
             &mut self.work,
             &mut self.sys.ps.v,
-            (&mut self.sys.ps.kappa, !cfg.divergence),
+            (
+                &mut self.sys.ps.kappa,
+                &mut self.sys.ps.kappa_prev,
+                !cfg.divergence,
+            ),
         );
-        dfsph_bender2017::record(&mut self.stats, cfg, dt, dens, div);
+        pressure_solver::record(&mut self.stats, cfg, dt, dens, div);
     }
 }
 

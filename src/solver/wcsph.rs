@@ -39,6 +39,7 @@ impl<K: KernelSet> Wcsph<K> {
     pub fn new(setup: Setup, mut particles: ParticleSet) -> Result<Self, AllocError> {
         particles.kappa.clear();
         particles.kappa_v.clear();
+        particles.kappa_prev.clear();
         let n = particles.len();
         let mut drho = Vec::new();
         reserve(&mut drho, n, "the density rates", n)?;

@@ -91,7 +91,13 @@ pub fn set_solver(dir: &Path, solver: &str) {
             "{ type none; }",
             "{ type lind2012; A 1; }",
         ],
-        _ => panic!("set_solver: wcsph or dfsph, not {solver}"),
+        // the warm start in the fluid's interior (docs/methods.md), as a user opts into it
+        "dfsph-interior" => [
+            "{ type dfsph; holdOffWalls yes; warmStartInterior yes; warmStartFraction 0.8; }",
+            "{ type none; }",
+            "{ type lind2012; A 1; }",
+        ],
+        _ => panic!("set_solver: wcsph, dfsph or dfsph-interior, not {solver}"),
     };
     set_entry(&sd, "pressureSolver", ps);
     set_entry(&sd, "densityDiffusion", dd);

@@ -127,9 +127,10 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
     }
     // the implicit solvers' warm start (absent for WCSPH): without it a restart would not be
     // bit for bit
-    let (kappa, kappa_v) = (
+    let (kappa, kappa_v, kappa_prev) = (
         read_optional(&lag, "kappa", n)?,
         read_optional(&lag, "kappaV", n)?,
+        read_optional(&lag, "kappaPrev", n)?,
     );
     Ok((
         ParticleSet {
@@ -140,6 +141,7 @@ pub fn read_state(folder: &Path, cloud: &str) -> Result<(ParticleSet, f64, u64)>
             id,
             kappa,
             kappa_v,
+            kappa_prev,
         },
         t,
         step,

@@ -12,7 +12,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 /// The field files of a cloud in a time folder, `(object name, data)`, in the order they are
-/// written; an implicit solver's stiffnesses `kappa`, `kappaV` when `implicit` (a rank of a
+/// written; an implicit solver's stiffnesses `kappa`, `kappaV`, `kappaPrev` when `implicit` (a rank of a
 /// decomposed run may hold no particle, so the set's own arrays cannot say).
 pub fn cloud_fields(ps: &ParticleSet, implicit: bool) -> Vec<(&'static str, ff::FieldData<'_>)> {
     use ff::FieldData::*;
@@ -26,6 +26,7 @@ pub fn cloud_fields(ps: &ParticleSet, implicit: bool) -> Vec<(&'static str, ff::
     if implicit {
         out.push(("kappa", Scalars(&ps.kappa)));
         out.push(("kappaV", Scalars(&ps.kappa_v)));
+        out.push(("kappaPrev", Scalars(&ps.kappa_prev)));
     }
     out
 }

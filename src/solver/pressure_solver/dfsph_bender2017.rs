@@ -42,12 +42,17 @@
 //!   compressed by more than `maxErrorWorst` (the max-norm of the same residual): the average
 //!   alone let single particles stay compressed by 1.1–1.65 % in `cases/damBreakCylinder`
 //!   while the mean was 0.02–0.11 %.
-//! * **Warm start** (SPlisHSPlasH's rule): half the last step's summed stiffness is applied
-//!   first, to the particles that the current velocities compress only; the iterations then add
-//!   non-negative increments (`ρ*` clamped at ρ0, `Dρ/Dt` at 0). The full sum with increments of
-//!   either sign (projected Jacobi) diverges at relaxation 1 and swings at 0.5; without the
-//!   half and the restriction an unneeded stiffness is applied step after step and pumps the
-//!   fluid apart (docs/methods.md).
+//! * **Warm start** (SPlisHSPlasH's rule, the default): half the last step's summed stiffness
+//!   is applied first, to the particles that the current velocities compress only; the
+//!   iterations then add non-negative increments (`ρ*` clamped at ρ0, `Dρ/Dt` at 0), so a
+//!   stiffness no longer needed is never applied twice in full. With `warmStartInterior` the
+//!   constant-density solve applies `warmStartFraction` of `min(κ_n, 1.5 κ_{n−1})` (the last
+//!   stiffness bounded by 1.5 times the one before, so an impulse is not applied again) also
+//!   to every particle of density ≥ 0.99 ρ0 (the fluid's interior, whose predicted density sits
+//!   at ρ0 and switched the default rule on and off): at 0.8, 2.6× fewer iterations on
+//!   `cases/damBreak`, but a submerged block carries +4–7 % of its buoyancy (the default
+//!   +0.5–2 %), so it is not the default (docs/methods.md). Increments of either sign
+//!   (projected Jacobi) diverge at relaxation 1 and swing or crawl at 0.5.
 //! * The divergence-free solver leaves particles with fewer than 20 fluid and boundary
 //!   neighbours alone (as SPlisHSPlasH does), where `Dρ/Dt` of a splash is not a compression,
 //!   **unless a boundary sample is among them**: a thin sheet running into a wall is otherwise
@@ -73,7 +78,7 @@
 
 pub use super::pair_codec::PairCodec;
 use super::wall_pressure_band2018::WallPressure;
-use super::{PressureSolver, SolverStats};
+use super::{PressureSolver, Solve};
 use crate::kernel::KernelSet;
 use crate::math::{Real, Vec3};
 use crate::neighbors::{CellGrid, NeighborLists};
@@ -98,6 +103,8 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
             param("maxIterationsV", "-", Value(100.0), Range::Count, "most iterations of the divergence-free solver"),
             param("divergenceSolver", "bool", Value(1.0), Range::Any, "run the divergence-free solver (yes/no)"),
             param("warmStart", "bool", Value(1.0), Range::Any, "start both solvers from the last step's stiffness (yes/no)"),
+            param("warmStartFraction", "-", Value(0.5), Range::Closed(0.0, 1.0), "fraction of the last step's stiffness the constant-density solver starts from"),
+            param("warmStartInterior", "bool", Value(0.0), Range::Any, "the constant-density solver's warm start also in the fluid's interior (density ≥ 0.99 ρ0), from the last stiffness bounded by 1.5 times the one before (yes/no; fewer iterations, loads on submerged bodies biased: docs/methods.md)"),
             param("holdOffWalls", "bool", Value(0.0), Range::Any, "an expanded particle (ρ < ρ0) nearer a wall than half a spacing does not approach it further: the divergence-free solver also drives the wall part of its Dρ/Dt to zero (yes/no)"),
         ],
     },
@@ -125,6 +132,8 @@ pub(super) const ENTRY: Entry<PressureSolver, MethodContext> = Entry {
             max_iterations_v: p.get_or("maxIterationsV", 100.0) as u32,
             divergence: p.flag("divergenceSolver"),
             warm_start: p.flag("warmStart"),
+            warm_fraction: p.get_or("warmStartFraction", 0.5) as Real,
+            warm_interior: p.flag("warmStartInterior"),
             hold_off_walls: p.flag("holdOffWalls"),
         }))
     },
@@ -148,8 +157,11 @@ pub struct Dfsph {
     pub max_iterations_v: u32,
     /// Run the divergence-free solver.
     pub divergence: bool,
-    /// Warm start from the last step's stiffness.
+    /// Warm start from the last step's stiffness, the fraction of it the constant-density
+    /// solve starts from, and whether that solve's warm start covers the fluid's interior too.
     pub warm_start: bool,
+    pub warm_fraction: Real,
+    pub warm_interior: bool,
     /// Expanded particles within half a spacing of a wall do not approach it further.
     pub hold_off_walls: bool,
 }
@@ -166,6 +178,13 @@ impl Dfsph {
 /// Neighbours below which the divergence-free solver leaves a particle with no boundary
 /// neighbour alone (3-D).
 const MIN_NEIGHBOURS_V: usize = 20;
+
+/// The constant-density solve's warm start with `warmStartInterior`: a particle of density ≥
+/// `WARM_INTERIOR` ρ0 is the fluid's interior (a free surface's kernel sums fall short by
+/// more), and the stiffness it starts from is at most `WARM_JUMP` times the one of the step
+/// before the last.
+const WARM_INTERIOR: Real = 0.99;
+const WARM_JUMP: Real = 1.5;
 
 /// Per-particle buffers of the solvers (grown once, reused every step).
 #[derive(Debug, Default)]
@@ -530,37 +549,19 @@ pub fn wall_divergence(
     });
 }
 
-/// What a solve did: its iterations, the final average and largest error (fractions of ρ0),
-/// and, for the constant-density solve, the 99.9th and 99th percentiles of the particles'
-/// density errors.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Solve {
-    /// Iterations.
-    pub iterations: u32,
-    /// Average error.
-    pub mean: f64,
-    /// Largest error of any particle.
-    pub worst: f64,
-    /// 99.9th percentile.
-    pub p999: f64,
-    /// 99th percentile.
-    pub p99: f64,
-}
-
 impl System<'_> {
-    /// Warm start (the rule of SPlisHSPlasH's DFSPH): half the summed stiffness of the last
-    /// step is applied first, and only to particles that the current velocities compress
-    /// (`compressing(i, d_i)`); `kappa` then holds what was applied. Without the restriction
-    /// and the half, a stiffness that is no longer needed would be applied step after step
-    /// (the increments are never negative) and pump the fluid apart.
+    /// Warm start: `fraction` of the summed stiffness in `kappa` is applied first, and only to
+    /// the particles `chosen(i, d_i)` picks; `kappa` then holds what was applied. With the
+    /// whole of it everywhere, a stiffness that is no longer needed would be applied step after
+    /// step (the increments are never negative) and pump the fluid apart.
     fn warm_start(
         &self,
-        (on, hydrostatic): (bool, bool),
+        (on, hydrostatic, fraction): (bool, bool, Real),
         work: &mut Work,
         scale: (Real, Real),
         v: &mut [Vec3],
         kappa: &mut [Real],
-        compressing: impl Fn(usize, Real) -> bool + Sync,
+        chosen: impl Fn(usize, Real) -> bool + Sync,
     ) {
         let n = v.len();
         work.q.resize(n, 0.0);
@@ -578,8 +579,8 @@ impl System<'_> {
                 (&mut work.err, None),
                 &mut work.parts,
                 |i, d, _| {
-                    let q = if compressing(i, d) {
-                        0.5 * kap[i].max(0.0) / (rho[i] * scale.1)
+                    let q = if chosen(i, d) {
+                        fraction * kap[i].max(0.0) / (rho[i] * scale.1)
                     } else {
                         0.0
                     };
@@ -666,19 +667,34 @@ impl System<'_> {
     }
 
     /// The constant-density solver for step `dt` on the predicted velocities `v`; `kappa` is
-    /// the summed stiffness κ [m²/s²] (in: the last step's, out: this step's); `first`: the
-    /// step's first solve (no divergence solve before it).
+    /// the summed stiffness κ [m²/s²] (in: the last step's, out: this step's), `kappa_prev`
+    /// the one before (in; out: the last step's); `first`: the step's first solve (no
+    /// divergence solve before it).
     pub fn solve_density(
         &self,
         cfg: &Dfsph,
         dt: Real,
         work: &mut Work,
         v: &mut [Vec3],
-        (kappa, first): (&mut [Real], bool),
+        (kappa, kappa_prev, first): (&mut [Real], &mut [Real], bool),
     ) -> Solve {
         let (rho, rho0) = (self.rho, self.rho0);
-        self.warm_start((cfg.warm_start, true), work, (dt, 1.0), v, kappa, |i, d| {
-            rho[i] + dt * d > rho0
+        // the warm start's stiffness: the last, bounded (in the interior's rule) by a jump over
+        // the one before
+        let interior = cfg.warm_interior;
+        kappa
+            .par_iter_mut()
+            .zip(kappa_prev.par_iter_mut())
+            .for_each(|(k, prev)| {
+                let last = *k;
+                if interior {
+                    *k = last.min(WARM_JUMP * *prev);
+                }
+                *prev = last;
+            });
+        let warm = (cfg.warm_start, true, cfg.warm_fraction);
+        self.warm_start(warm, work, (dt, 1.0), v, kappa, |i, d| {
+            rho[i] + dt * d > rho0 || (interior && rho[i] >= WARM_INTERIOR * rho0)
         });
         let inv_dt2 = 1.0 / (dt * dt);
         let norm = (1.0 / rho0 as f64, 1.0 / rho0 as f64);
@@ -729,7 +745,7 @@ impl System<'_> {
         let to_kappa = 1.0 / dt;
         // no warm start where the neighbourhood is deficient (see the module notes)
         self.warm_start(
-            (cfg.warm_start, false),
+            (cfg.warm_start, false, 0.5),
             work,
             (1.0, to_kappa),
             v,
@@ -777,24 +793,4 @@ fn percentiles(buf: &mut [Real], err: &[Real], scale: f64) -> (f64, f64) {
         *v as f64 * scale
     };
     (at(0.999), at(0.99))
-}
-
-/// Records one step's solves (of step `dt`) in the run's statistics.
-pub fn record(stats: &mut SolverStats, cfg: &Dfsph, dt: Real, density: Solve, divergence: Solve) {
-    stats.steps += 1;
-    stats.iterations += density.iterations as u64;
-    stats.iterations_v += divergence.iterations as u64;
-    stats.density_error = density.mean;
-    stats.divergence_error = divergence.mean;
-    stats.density_error_percentiles = [density.worst, density.p999, density.p99];
-    for (m, v) in stats
-        .density_error_percentiles_max
-        .iter_mut()
-        .zip(stats.density_error_percentiles)
-    {
-        *m = m.max(v);
-    }
-    if density.mean > cfg.density_tolerance(dt) || density.worst > cfg.max_error_worst {
-        stats.unconverged += 1;
-    }
 }

@@ -16,6 +16,7 @@ pub mod pair_codec;
 pub mod wall_pressure_band2018;
 
 use super::MethodContext;
+use crate::math::Real;
 use crate::registry::{Entry, Family, Method};
 pub use dfsph_bender2017::Dfsph;
 
@@ -73,4 +74,41 @@ pub struct SolverStats {
     pub density_error_percentiles_max: [f64; 3],
     /// Steps whose constant-density solve stopped at `maxIterations` above a tolerance.
     pub unconverged: u64,
+}
+
+/// What a solve did: its iterations, the final average and largest error (fractions of ρ0),
+/// and, for the constant-density solve, the 99.9th and 99th percentiles of the particles'
+/// density errors.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Solve {
+    /// Iterations.
+    pub iterations: u32,
+    /// Average error.
+    pub mean: f64,
+    /// Largest error of any particle.
+    pub worst: f64,
+    /// 99.9th percentile.
+    pub p999: f64,
+    /// 99th percentile.
+    pub p99: f64,
+}
+
+/// Records one step's DFSPH solves (of step `dt`) in the run's statistics.
+pub fn record(stats: &mut SolverStats, cfg: &Dfsph, dt: Real, density: Solve, divergence: Solve) {
+    stats.steps += 1;
+    stats.iterations += density.iterations as u64;
+    stats.iterations_v += divergence.iterations as u64;
+    stats.density_error = density.mean;
+    stats.divergence_error = divergence.mean;
+    stats.density_error_percentiles = [density.worst, density.p999, density.p99];
+    for (m, v) in stats
+        .density_error_percentiles_max
+        .iter_mut()
+        .zip(stats.density_error_percentiles)
+    {
+        *m = m.max(v);
+    }
+    if density.mean > cfg.density_tolerance(dt) || density.worst > cfg.max_error_worst {
+        stats.unconverged += 1;
+    }
 }
