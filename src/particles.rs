@@ -75,6 +75,26 @@ impl ParticleSet {
         })();
         r.map_err(|_: AllocError| all)
     }
+    /// An implicit solver's stiffnesses where the particles do not carry them (a fresh start,
+    /// or a time folder written without them): `κ = p/ρ` of the initial (hydrostatic)
+    /// pressure, `κ^v = 0`, and the κ before the last equal to κ (no jump behind the start).
+    pub fn fill_missing_stiffness(&mut self) {
+        let n = self.len();
+        if self.kappa.len() != n {
+            self.kappa.clear();
+            let (rho, p) = (&self.rho, &self.p);
+            let kappa = (0..n).map(|i| if rho[i] > 0.0 { p[i] / rho[i] } else { 0.0 });
+            self.kappa.extend(kappa);
+        }
+        if self.kappa_v.len() != n {
+            self.kappa_v.clear();
+            self.kappa_v.resize(n, 0.0);
+        }
+        if self.kappa_prev.len() != n {
+            self.kappa_prev.clear();
+            self.kappa_prev.extend_from_slice(&self.kappa);
+        }
+    }
     /// Reorders every attribute so that new position `k` holds old particle `perm[k]`.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         permute(perm, &mut self.x, &mut scratch.v3);

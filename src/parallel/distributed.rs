@@ -116,25 +116,13 @@ impl<'c> Decomposed<'c> {
         };
         let implicit = setup.pressure_solver.implicit();
         let mut particles = particles;
-        let n = particles.len();
-        if !implicit {
+        if implicit {
+            // a fresh start's warm start, as the serial stepper makes it
+            particles.fill_missing_stiffness();
+        } else {
             particles.kappa.clear();
             particles.kappa_v.clear();
             particles.kappa_prev.clear();
-        }
-        if implicit && particles.kappa.len() != n {
-            // a fresh start's warm start, as the serial stepper makes it: κ = p/ρ
-            let (rho, p) = (&particles.rho, &particles.p);
-            particles.kappa = (0..n)
-                .map(|i| if rho[i] > 0.0 { p[i] / rho[i] } else { 0.0 })
-                .collect();
-        }
-        if implicit && particles.kappa_v.len() != n {
-            particles.kappa_v = vec![0.0; n];
-        }
-        if implicit && particles.kappa_prev.len() != n {
-            // as the serial stepper: no jump behind the start's stiffness
-            particles.kappa_prev = particles.kappa.clone();
         }
         let cells: Vec<[usize; 3]> = particles.x.iter().map(|x| lattice.coords(x)).collect();
         let boxes = rcb::bisect(comm, full, &cells);

@@ -44,22 +44,7 @@ impl<K: KernelSet> Dfsph<K> {
         };
         let n = particles.len();
         particles.try_reserve(n, true)?;
-        if particles.kappa.len() != n {
-            // a fresh start: κ = p/ρ of the initial (hydrostatic) pressure
-            particles.kappa.clear();
-            let (rho, p) = (&particles.rho, &particles.p);
-            let kappa = (0..n).map(|i| if rho[i] > 0.0 { p[i] / rho[i] } else { 0.0 });
-            particles.kappa.extend(kappa);
-        }
-        if particles.kappa_v.len() != n {
-            particles.kappa_v.clear();
-            particles.kappa_v.resize(n, 0.0);
-        }
-        if particles.kappa_prev.len() != n {
-            // a fresh start, or a time folder written before `kappaPrev`: no jump behind it
-            particles.kappa_prev.clear();
-            particles.kappa_prev.extend_from_slice(&particles.kappa);
-        }
+        particles.fill_missing_stiffness();
         let sys = FluidSystem::new(setup, particles, CELL_FRACTION, false)?;
         let mut work = dfsph_bender2017::Work::default();
         work.try_reserve(n, CHUNK, sys.expected_neighbours())?;

@@ -12,8 +12,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 /// The field files of a cloud in a time folder, `(object name, data)`, in the order they are
-/// written; an implicit solver's stiffnesses `kappa`, `kappaV`, `kappaPrev` when `implicit` (a rank of a
-/// decomposed run may hold no particle, so the set's own arrays cannot say).
+/// written; an implicit solver's stiffnesses `kappa`, `kappaV`, `kappaPrev` when `implicit` (a
+/// rank of a decomposed run may hold no particle, so the set's own arrays cannot say).
 pub fn cloud_fields(ps: &ParticleSet, implicit: bool) -> Vec<(&'static str, ff::FieldData<'_>)> {
     use ff::FieldData::*;
     let mut out = vec![
