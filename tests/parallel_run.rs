@@ -5,7 +5,7 @@
 //! a run stopped at a write time on 3 ranks and restarted on 2 ends byte-identical too.
 
 mod common;
-use common::{copy_case, outputs, set_entry};
+use common::{copy_case, outputs, set_entry, submerged_sphere_case};
 use sphwater::app::{run_solve, run_solve_decomposed, with_threads, SolveOptions};
 use sphwater::parallel::thread_comm;
 use std::collections::BTreeMap;
@@ -377,4 +377,42 @@ fn sigterm_on_one_rank_stops_every_rank_with_the_serial_runs_last_folder() {
         diff.is_empty(),
         "files differ from the serial run stopped alike: {diff:?}"
     );
+}
+
+#[test]
+fn a_settled_start_on_two_and_three_ranks_is_the_serial_run() {
+    // the settling stage (damped pseudo-steps before the start, then every rank rebuilt from
+    // its settled particles) on the submerged sphere, both solvers
+    for solver in ["{ type dfsph; }", "wcsph"] {
+        let case = || {
+            let (tmp, dir, _) = submerged_sphere_case([0.0613, 0.0737, 0.0588], 0.0337);
+            let sd = dir.join("system/sphDict");
+            set_entry(&sd, "pressureSolver", solver);
+            set_entry(
+                &sd,
+                "settling",
+                "{ type dynamicRelaxation; duration 0.05; }",
+            );
+            set_entry(&dir.join("system/controlDict"), "endTime", "0.02");
+            set_entry(&dir.join("system/controlDict"), "writeInterval", "0.01");
+            (tmp, dir)
+        };
+        let (_t0, serial) = case();
+        let s = run_solve(&serial, &quiet()).expect("serial run");
+        let want = all_outputs(&serial);
+        let settled = s.settling.expect("the stage ran");
+        println!(
+            "{solver}: settled over {} steps, {} steps, {} files",
+            settled.steps,
+            s.steps,
+            want.len()
+        );
+        for ranks in [2, 3] {
+            let (_t, dir) = case();
+            run_on(&dir, ranks);
+            let diff = differences(&want, &all_outputs(&dir));
+            println!("  {ranks} ranks: {} files differ", diff.len());
+            assert!(diff.is_empty(), "{solver}, {ranks} ranks: {diff:?}");
+        }
+    }
 }

@@ -44,42 +44,38 @@ fn mean_fy(dir: &Path, name: &str, t0: f64, t1: f64) -> (f64, f64, usize) {
     (m, sd, v.len())
 }
 
-/// The buoyancy of a submerged mesh sphere, relative to ρ|g|V of the mesh, with `solver`, and
-/// the standard deviation of the load's rows, relative to ρ|g|V.
-fn sphere_buoyancy(solver: Option<&str>) -> (f64, f64) {
-    let (_tmp, dir) = copy_case("hydrostaticColumn");
+/// The buoyancy of a submerged mesh sphere, relative to ρ|g|V of the mesh, with `solver`
+/// (`None`: the case's WCSPH), settled before the start or not, and the standard deviation of
+/// the load's rows, relative to ρ|g|V. Asserts that the backstop caught nothing.
+fn sphere_buoyancy(solver: Option<&str>, settle: bool) -> (f64, f64) {
     let dx = 0.01;
     let (centre, radius) = ([0.0613, 0.0737, 0.0588], 3.37 * dx);
-    let (v, t) = icosphere(centre, radius, 3);
-    write_stl(&dir.join("constant/triSurface/sphere.stl"), &v, &t);
-    let mesh = TriSurface::read(&dir.join("constant/triSurface/sphere.stl")).unwrap();
-    let volume = mesh.signed_volume();
-    std::fs::write(
-        dir.join("system/geometryDict"),
-        format!(
-            "{HEADER}domain {{ min (0 0 0); max (0.12 0.18 0.12); }}\n\
-             fluid {{ column {{ type box; min (0 0 0); max (0.12 0.16 0.12); velocity (0 0 0); }} }}\n\
-             obstacles {{ block {{ type triSurface; file \"sphere.stl\"; }} }}\n"
-        ),
-    )
-    .unwrap();
-    let cd = dir.join("system/controlDict");
-    set_entry(&cd, "endTime", "0.6");
-    set_entry(&cd, "writeInterval", "0.6");
+    let (_tmp, dir, volume) = submerged_sphere_case(centre, radius);
+    let sd_file = dir.join("system/sphDict");
     if let Some(s) = solver {
-        set_entry(&dir.join("system/sphDict"), "pressureSolver", s);
+        set_entry(&sd_file, "pressureSolver", s);
+    }
+    if settle {
+        set_entry(&sd_file, "settling", "{ type dynamicRelaxation; }");
     }
     let sum = solve(&dir);
     // window fixed before the runs: after 0.2 s of settling, to the end
     let (fy, sd, rows) = mean_fy(&dir, "blockLoad", 0.2, 0.6);
     let want = 1000.0 * 9.81 * volume;
     let rel = fy / want - 1.0;
+    let settled = sum.settling.unwrap_or_default();
+    let stage = match sum.settling {
+        Some(st) => format!(
+            "settled over {} steps ({} catches)",
+            st.steps, st.wall_crossings
+        ),
+        None => "not settled".into(),
+    };
     println!(
-        "{}: sphere R = 3.37 Δx at {centre:?} ({} triangles, V = {volume:.4e} m³), {} particles, \
-         {} steps, backstop {:?}: F_y = {fy:.5} N over {rows} rows (0.2–0.6 s), ρ|g|V = {want:.5} N, \
-         {:+.2} % (tolerance 3 %, goal 1 %); rows' standard deviation {:.1} % of ρ|g|V",
+        "{}: sphere R = 3.37 Δx at {centre:?} (V = {volume:.4e} m³), {} particles, {stage}, {} \
+         steps, backstop {:?}: F_y = {fy:.5} N over {rows} rows (0.2–0.6 s), ρ|g|V = {want:.5} \
+         N, {:+.2} % (tolerance 3 %, goal 1 %); rows' standard deviation {:.1} % of ρ|g|V",
         solver.unwrap_or("wcsph"),
-        t.len(),
         sum.particles,
         sum.steps,
         sum.wall_crossings_by_solid,
@@ -87,21 +83,33 @@ fn sphere_buoyancy(solver: Option<&str>) -> (f64, f64) {
         100.0 * sd / want
     );
     assert!(rows > 100);
+    assert_eq!(sum.settling.is_some(), settle);
+    assert_eq!(settled.wall_crossings, 0, "catches while settling");
+    assert_eq!(sum.wall_crossings, 0, "catches after the start");
     (rel, sd / want)
 }
 
 #[test]
 fn submerged_mesh_sphere_carries_rho_g_v_wcsph() {
-    let (rel, _) = sphere_buoyancy(None);
+    // settled before the start (the column's acoustic ringing from the seeding gone): the
+    // rows scattered by 7.5 % of ρ|g|V from the seeding, 0.3 % settled
+    let (rel, sd) = sphere_buoyancy(None, true);
     assert!(rel.abs() < 0.03, "buoyancy off by {:+.2} %", 100.0 * rel);
+    assert!(
+        sd < 0.02,
+        "the load of single steps scatters by {:.1} % of ρ|g|V (tolerance 2 %)",
+        100.0 * sd
+    );
 }
 
 #[test]
 fn submerged_mesh_sphere_carries_rho_g_v_dfsph() {
     // The default tolerances: the solve's pressure tolerance (maxPressureError) keeps the load
     // of single steps steady (with the density tolerance alone it swung by 126 % of its mean,
-    // and this test set maxError 0.005 %), so the 0.4 s mean measures the boundary
-    let (rel, sd) = sphere_buoyancy(Some("{ type dfsph; }"));
+    // and this test set maxError 0.005 %), so the 0.4 s mean measures the boundary. Settled
+    // before the start: from the seeding the water ran into the gaps at the sphere's flanks and
+    // the backstop caught 3 crossings at this placement (docs/methods.md)
+    let (rel, sd) = sphere_buoyancy(Some("{ type dfsph; }"), true);
     assert!(rel.abs() < 0.03, "buoyancy off by {:+.2} %", 100.0 * rel);
     assert!(
         sd < 0.1,

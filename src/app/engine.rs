@@ -57,6 +57,17 @@ impl<'c> Engine<'c> {
         Ok(())
     }
 
+    /// Multiplies every velocity by `factor` (a decomposed rank's window: its owned particles
+    /// and the halo's copies of its neighbours', which their owners damp alike).
+    pub(super) fn damp_velocities(&mut self, factor: f64) {
+        let f = factor as Real;
+        let v = match self {
+            Engine::Serial(s) => &mut s.particles_mut().v,
+            Engine::Decomposed(d) => &mut d.window_mut().v,
+        };
+        v.iter_mut().for_each(|v| *v *= f);
+    }
+
     /// Samples the function objects (in a decomposed run every rank together, [`Ranks`]).
     pub(super) fn record(&self, objects: &mut FunctionObjects, t: f64, step: u64) -> Result<()> {
         match self {

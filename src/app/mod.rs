@@ -2,6 +2,7 @@
 
 mod engine;
 pub mod progress;
+mod settle;
 mod solid_frames;
 pub mod solve;
 mod start;
@@ -9,6 +10,7 @@ mod summary;
 pub mod surface;
 
 pub use solve::{run_solve, run_solve_decomposed, SolveOptions, SolveSummary};
+pub use summary::SettlingStats;
 pub use surface::{run_reindex, run_surface, SurfaceOptions, SurfaceSummary, TimeSelect};
 
 /// OpenFOAM's utilities spell their long options with one dash (`-case`, `-latestTime`):

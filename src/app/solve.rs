@@ -2,10 +2,10 @@
 //! times and the run summary. Time folders are [`crate::io::time_folder`], function objects
 //! [`crate::function_objects`].
 
-use super::engine::{agree, agree_on, check_decomposable, share, Engine};
+use super::engine::{agree, agree_on, check_decomposable, Engine};
 use super::progress::Progress;
 use super::solid_frames::SolidFrames;
-use super::start::{folder_writer, speed_origin, start_state, tidy, Start};
+use super::start::{folder_writer, speed_origin, start_engine, start_state, tidy, Start};
 pub use super::summary::SolveSummary;
 use crate::case::control::{Control, StopAt, WriteControl};
 use crate::case::foam;
@@ -17,11 +17,9 @@ use crate::io::foam_fields as ff;
 use crate::io::series::Series;
 use crate::io::time_folder::{self as tf, FolderFormat, Snapshot, TimeFolderWriter};
 use crate::memory::{set_stage, Stage};
-use crate::parallel::distributed::Decomposed;
 use crate::parallel::Comm;
 use crate::solver::time_step::land_on;
-use crate::solver::Stepper;
-use crate::solver::{try_new_stepper, Setup};
+use crate::solver::Setup;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -225,6 +223,8 @@ struct Run<'c> {
     solid_names: Vec<String>,
     /// Where the velocities of the first step came from ([`speed_origin`]).
     speed_origin: String,
+    /// What the settling stage before the start did.
+    settling: Option<super::summary::SettlingStats>,
 }
 
 /// The floating bodies' states in the start folder `start_name`, by name.
@@ -281,29 +281,8 @@ impl<'c> Run<'c> {
             true => agree_on(comm, rigid_start_states(case, &setup, &start.name))?,
             false => Vec::new(),
         };
-        // the bodies set, then the solids in prescribed motion placed where their laws have
-        // them at the start time, before the first compute
-        let time = start.time;
-        let prepare = |s: &mut dyn Stepper| {
-            if let Some(m) = s.moving_solids_mut() {
-                for (name, st) in &rigid {
-                    m.set_rigid_state(name, *st);
-                }
-            }
-            s.place_solids(time);
-        };
-        let mut engine = match comm {
-            None => {
-                let mut s = try_new_stepper(setup.clone(), particles)?;
-                prepare(s.as_mut());
-                Engine::Serial(s)
-            }
-            Some(c) => {
-                let mine = share(particles, c.rank(), c.size());
-                let d = Decomposed::new_with(c, setup.clone(), mine, prepare)?;
-                Engine::Decomposed(Box::new(d))
-            }
-        };
+        let (mut engine, settling) =
+            start_engine(case, (&setup, &rigid), (particles, &start), comm, &progress)?;
         set_stage(Stage::Writing, n);
         let (lo, hi) = (case.geometry.domain.min, case.geometry.domain.max);
         // rank 0 writes what the case has once; the others take part in the collectives
@@ -383,6 +362,7 @@ impl<'c> Run<'c> {
             last_report: (now, step),
             last_stats: (0, 0, 0),
             speed_origin: speed_origin(case, restarted, &start_name),
+            settling,
         };
         if !restarted {
             run.write(c.delta_t)?;
@@ -741,6 +721,7 @@ impl<'c> Run<'c> {
                 .zip(crossings.1.iter().copied())
                 .collect(),
             pressure_solver: self.engine.stepper().solver_stats(),
+            settling: self.settling,
             restarted: self.restarted,
         })
     }

@@ -1,8 +1,13 @@
 //! Where a run starts: the case tidied after a kill, the state of a time folder or a fresh
-//! seeding, and the time folder writer that continues the case's series.
+//! seeding, the engine built from it (settled first where the case asks), and the time folder
+//! writer that continues the case's series.
 
+use super::engine::{share, Engine};
 use super::progress::Progress;
+use super::settle::settle;
+use super::summary::SettlingStats;
 use crate::case::control::StartFrom;
+use crate::case::time_name::format_g;
 use crate::case::time_name::{folder_is, time_name};
 use crate::case::Case;
 use crate::error::{Error, Result};
@@ -10,8 +15,12 @@ use crate::function_objects as fo;
 use crate::io::series::Series;
 use crate::io::time_folder::{self as tf, TimeFolderWriter};
 use crate::memory::{set_stage, Stage};
+use crate::parallel::distributed::Decomposed;
+use crate::parallel::Comm;
 use crate::particles::ParticleSet;
-use crate::solver::Setup;
+use crate::solver::motion::rigid_body::RigidState;
+use crate::solver::settling::Settling;
+use crate::solver::{try_new_stepper, Setup, Stepper};
 
 /// Where the particles' velocities of a run's first step came from, for [`Run::step_cause`].
 pub(super) fn speed_origin(case: &Case, restarted: bool, folder: &str) -> String {
@@ -191,4 +200,67 @@ pub(super) fn folder_writer(
         c.time_precision,
         Some(first_folder),
     ))
+}
+
+/// The engine of a run from `start` (`particles` the whole seeding or a time folder's state,
+/// every rank taking its share): the floating bodies set to `rigid`, the solids in prescribed
+/// motion placed where their laws have them at the start time; a fresh start with `settling`
+/// runs the stage first and starts from the settled state ([`settle`]).
+pub(super) fn start_engine<'c>(
+    case: &Case,
+    (setup, rigid): (&Setup, &[(String, RigidState)]),
+    (particles, start): (ParticleSet, &Start),
+    comm: Option<&'c dyn Comm>,
+    progress: &Progress,
+) -> Result<(Engine<'c>, Option<SettlingStats>)> {
+    let time = start.time;
+    let prepare = |s: &mut dyn Stepper| {
+        if let Some(m) = s.moving_solids_mut() {
+            for (name, st) in rigid {
+                m.set_rigid_state(name, *st);
+            }
+        }
+        s.place_solids(time);
+    };
+    // from the whole seeding (every rank takes its share) or from this rank's particles
+    let build = |particles: ParticleSet, whole: bool| -> Result<Engine<'c>> {
+        Ok(match comm {
+            None => {
+                let mut s = try_new_stepper(setup.clone(), particles)?;
+                prepare(s.as_mut());
+                Engine::Serial(s)
+            }
+            Some(c) => {
+                let mine = match whole {
+                    true => share(particles, c.rank(), c.size()),
+                    false => particles,
+                };
+                let d = Decomposed::new_with(c, setup.clone(), mine, prepare)?;
+                Engine::Decomposed(Box::new(d))
+            }
+        })
+    };
+    let engine = build(particles, true)?;
+    let Settling::DynamicRelaxation(relax) = case.sph.methods.settling else {
+        return Ok((engine, None));
+    };
+    if start.restarted {
+        return Ok((engine, None));
+    }
+    let rebuild = |p| build(p, false);
+    let (engine, done) = settle(
+        engine,
+        &relax,
+        (&case.control, setup, time),
+        progress,
+        rebuild,
+    )?;
+    progress.line(&format!(
+        "Settled for {} s of pseudo-time in {} steps (dynamicRelaxation, damping time {} s), {} wall crossings caught; the settled state at rest is the start",
+        format_g(done.duration, 4),
+        done.steps,
+        format_g(relax.damping_time, 4),
+        done.wall_crossings
+    ));
+    Ok((engine, Some(done)))
 }

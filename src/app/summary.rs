@@ -31,6 +31,22 @@ pub struct SolveSummary {
     pub wall_crossings_by_solid: Vec<(String, u64)>,
     /// Iterations and errors of the implicit pressure solver over this run (`None` for WCSPH).
     pub pressure_solver: Option<SolverStats>,
+    /// What the settling stage before the start did (`None`: no stage in this run).
+    pub settling: Option<SettlingStats>,
+}
+
+/// The settling stage of a fresh start ([`crate::solver::settling`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SettlingStats {
+    /// Pseudo-time settled, whole steps to at least the stage's `duration` \[s\].
+    pub duration: f64,
+    /// Pseudo-steps taken.
+    pub steps: u64,
+    /// The largest speed at the end, before the velocities were zeroed [m/s].
+    pub speed: f64,
+    /// Backstop catches during the stage, over all ranks (not in
+    /// [`SolveSummary::wall_crossings`], which counts from the start).
+    pub wall_crossings: u64,
 }
 
 impl std::fmt::Display for SolveSummary {
@@ -44,6 +60,16 @@ impl std::fmt::Display for SolveSummary {
             self.end_time,
             if self.restarted { " (restart)" } else { "" }
         )?;
+        if let Some(st) = &self.settling {
+            writeln!(
+                f,
+                "  settling             {} s of pseudo-time in {} steps, largest speed at its end {:.3e} m/s, {} wall crossings caught",
+                crate::case::time_name::format_g(st.duration, 6),
+                st.steps,
+                st.speed,
+                st.wall_crossings
+            )?;
+        }
         writeln!(f, "  steps                {}", self.steps)?;
         writeln!(f, "  mean dt              {:.4e} s", self.mean_dt)?;
         writeln!(f, "  wall time            {:.2} s", self.wall_seconds)?;

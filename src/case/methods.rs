@@ -20,6 +20,7 @@ pub static SOLVER_FAMILIES: &[&dyn FamilyInfo] = &[
     &crate::solver::boundary::friction::FAMILY,
     &crate::solver::integrator::FAMILY,
     &crate::solver::shifting::FAMILY,
+    &crate::solver::settling::FAMILY,
 ];
 
 /// The surface reconstruction's method families (`system/surfaceDict`).

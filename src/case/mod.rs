@@ -208,6 +208,25 @@ impl Case {
                 )
                 .into());
         }
+        if sph.methods.settling.active() {
+            // the stage holds time at startTime: water at rest among solids at rest only
+            let key = crate::solver::settling::FAMILY.key;
+            let at = sph_dict.subdict_opt(key);
+            let refuse = |why: String| match at {
+                Some(sub) => sub.error_at("type", why),
+                None => sph_dict.error_at(key, why),
+            };
+            if let Some(m) = motions.first() {
+                return Err(refuse(format!("settling relaxes water among solids at rest, but obstacle '{}' has a motion in system/geometryDict; use settling none", m.name)).into());
+            }
+            if let Some(b) = geometry
+                .fluid
+                .iter()
+                .find(|b| b.velocity != crate::math::Vec3::zeros())
+            {
+                return Err(refuse(format!("settling relaxes water at rest, but fluid block '{}' starts moving (velocity in system/geometryDict); use settling none", b.name)).into());
+            }
+        }
         // forces function objects name solids of geometryDict and need boundary particles
         for fo in &control.forces {
             let at = control_dict.subdict("functions")?.subdict(&fo.name)?;

@@ -96,6 +96,7 @@ impl SphSettings {
             integrator: select(d, &integrator::FAMILY, &ctx, w)?,
             pressure_solver: select(d, &pressure_solver::FAMILY, &ctx, w)?,
             shifting: select(d, &shifting::FAMILY, &ctx, w)?,
+            settling: select(d, &crate::solver::settling::FAMILY, &ctx, w)?,
         };
         if methods.pressure_solver.implicit() {
             // the implicit solver sets the velocities itself and its step is long: a stiff

@@ -383,6 +383,12 @@ impl<'c> Decomposed<'c> {
         select(self.stepper.particles(), &self.owned, self.implicit)
     }
 
+    /// The window's particles (owned and halo) to change in place, as a step leaves them: the
+    /// next [`Decomposed::advance`] reads them (the settling stage damps their velocities).
+    pub fn window_mut(&mut self) -> &mut ParticleSet {
+        self.stepper.particles_mut()
+    }
+
     /// Particles in this rank's window: owned and halo.
     pub fn window_len(&self) -> usize {
         self.owned.len()

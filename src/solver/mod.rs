@@ -35,6 +35,7 @@ pub mod load_sums;
 pub mod motion;
 pub mod pressure_force;
 pub mod pressure_solver;
+pub mod settling;
 pub mod shifting;
 pub mod surface_tension;
 pub mod time_step;
@@ -95,6 +96,8 @@ pub struct Methods {
     pub pressure_solver: PressureSolver,
     /// Particle shifting after the position update.
     pub shifting: Shifting,
+    /// The settling stage before the start (a run's, not a step's: [`crate::app`]).
+    pub settling: settling::Settling,
 }
 
 /// Particles per parallel work item.

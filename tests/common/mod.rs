@@ -247,3 +247,29 @@ pub fn write_stl(path: &Path, v: &[[f64; 3]], t: &[[usize; 3]]) {
     fs::create_dir_all(path.parent().unwrap()).unwrap();
     fs::write(path, s).unwrap();
 }
+
+/// `cases/hydrostaticColumn` with its obstacle replaced by a mesh sphere `block` (an icosphere
+/// of 1 280 triangles) of `radius` at `centre` \[m\], submerged in the 16 cm of water at rest of
+/// a 12 × 18 × 12 cm tank (Δx = 1 cm), to t = 0.6 s with one write at the end; returns the
+/// mesh's volume \[m³\] too.
+pub fn submerged_sphere_case(centre: [f64; 3], radius: f64) -> (tempfile::TempDir, PathBuf, f64) {
+    let (tmp, dir) = copy_case("hydrostaticColumn");
+    let (v, t) = sphwater::geometry::trisurface::icosphere(centre, radius, 3);
+    let stl = dir.join("constant/triSurface/sphere.stl");
+    write_stl(&stl, &v, &t);
+    let volume = sphwater::geometry::TriSurface::read(&stl)
+        .unwrap()
+        .signed_volume();
+    fs::write(
+        dir.join("system/geometryDict"),
+        "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object geometryDict;\n}\n\
+         domain { min (0 0 0); max (0.12 0.18 0.12); }\n\
+         fluid { column { type box; min (0 0 0); max (0.12 0.16 0.12); velocity (0 0 0); } }\n\
+         obstacles { block { type triSurface; file \"sphere.stl\"; } }\n",
+    )
+    .unwrap();
+    let cd = dir.join("system/controlDict");
+    set_entry(&cd, "endTime", "0.6");
+    set_entry(&cd, "writeInterval", "0.6");
+    (tmp, dir, volume)
+}
