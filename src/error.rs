@@ -54,6 +54,14 @@ pub enum Error {
         /// The time folder written at the stop.
         folder: String,
     },
+    /// Stopped by a signal during the settling stage, before the start: nothing written.
+    #[error("stopped by signal {signal} while settling, at pseudo-step {steps} before the start; nothing was written: run again to settle from the seeding")]
+    InterruptedSettling {
+        /// The signal number (2 SIGINT, 15 SIGTERM).
+        signal: i32,
+        /// Pseudo-steps taken.
+        steps: u64,
+    },
     /// A decomposed run (`-parallel`) cannot go on: what it does not support, or another
     /// rank's failure.
     #[error("parallel: {0}")]

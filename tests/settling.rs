@@ -7,7 +7,8 @@
 //! * the settled state is the start folder: a run from it (a restart) writes the straight run's
 //!   files byte for byte, both solvers; 1 and 2 threads give the same files;
 //! * a case the stage cannot settle (a solid in motion, water in motion, no gravity and no
-//!   damping time) is an error naming the file and line.
+//!   damping time) is an error naming the file and line; a signal during the stage stops it
+//!   with nothing written.
 
 mod common;
 use common::*;
@@ -161,4 +162,29 @@ fn what_the_stage_cannot_settle_is_an_error_naming_file_and_line() {
     let (_c, weightless) = sphere("wcsph", true, "0.01", "0.01");
     set_entry(&weightless.join("constant/g"), "value", "(0 0 0)");
     refused(&weightless, "give dampingTime");
+}
+
+#[test]
+fn a_signal_during_the_stage_stops_it_with_nothing_written() {
+    // the signal flag raised before the first pseudo-step (as by SIGTERM during the stage)
+    let (_t, dir) = sphere("wcsph", true, "0.01", "0.01");
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(15));
+    let opts = sphwater::app::SolveOptions {
+        quiet: true,
+        stop: Some(stop),
+        ..Default::default()
+    };
+    let err = sphwater::app::run_solve(&dir, &opts).expect_err("stopped");
+    println!("{err}");
+    assert!(
+        matches!(
+            err,
+            sphwater::Error::InterruptedSettling {
+                signal: 15,
+                steps: 1
+            }
+        ),
+        "{err}"
+    );
+    assert!(!dir.join("0").exists() && !dir.join("VTK").exists());
 }

@@ -61,11 +61,19 @@ impl<'c> Engine<'c> {
     /// and the halo's copies of its neighbours', which their owners damp alike).
     pub(super) fn damp_velocities(&mut self, factor: f64) {
         let f = factor as Real;
-        let v = match self {
-            Engine::Serial(s) => &mut s.particles_mut().v,
-            Engine::Decomposed(d) => &mut d.window_mut().v,
-        };
-        v.iter_mut().for_each(|v| *v *= f);
+        match self {
+            Engine::Serial(s) => s.particles_mut().v.iter_mut().for_each(|v| *v *= f),
+            Engine::Decomposed(d) => d.damp_velocities(f),
+        }
+    }
+
+    /// The particles this rank owns, the engine given up: all of a serial run's (moved out,
+    /// not copied), a decomposed rank's owned ones.
+    pub(super) fn into_owned_particles(self) -> ParticleSet {
+        match self {
+            Engine::Serial(mut s) => std::mem::take(s.particles_mut()),
+            Engine::Decomposed(d) => d.owned_particles(),
+        }
     }
 
     /// Samples the function objects (in a decomposed run every rank together, [`Ranks`]).

@@ -164,7 +164,7 @@ fn settled(mtime: Option<std::time::SystemTime>) -> bool {
 /// `t` in f64, or (at the first step of a run) so small that the run would need more than a
 /// billion steps, which a parameter far out of range (a speed of sound of 1e20 m/s) causes.
 /// `cause` says what made the step that small ([`Run::step_cause`]).
-fn check_step(
+pub(super) fn check_step(
     dt: f64,
     t: f64,
     end: f64,
@@ -177,7 +177,7 @@ fn check_step(
         Some(format!(
             "the time step {dt:e} s does not change t = {t:e} s in double precision"
         ))
-    } else if first && (end - t) / dt > 1e9 {
+    } else if first && (end - t) / dt > crate::case::control::MAX_STEPS {
         Some(format!(
             "the time step {dt:e} s would need {:.1e} steps to reach endTime {end} s",
             (end - t) / dt
@@ -277,12 +277,20 @@ impl<'c> Run<'c> {
         let n = particles.len();
         set_stage(Stage::SolverBuffers, n);
         // a restart's floating bodies where its folder has them
+        // before the settling stage: an edit saved during it is read at the first step
+        let dict_path = case.dir.join("system/controlDict");
+        let stamp = modified(&dict_path);
         let rigid = match start.restarted && !case.motions.is_empty() {
             true => agree_on(comm, rigid_start_states(case, &setup, &start.name))?,
             false => Vec::new(),
         };
-        let (mut engine, settling) =
-            start_engine(case, (&setup, &rigid), (particles, &start), comm, &progress)?;
+        let (mut engine, settling) = start_engine(
+            case,
+            (&setup, &rigid),
+            (particles, &start),
+            comm,
+            (&progress, opts),
+        )?;
         set_stage(Stage::Writing, n);
         let (lo, hi) = (case.geometry.domain.min, case.geometry.domain.max);
         // rank 0 writes what the case has once; the others take part in the collectives
@@ -367,8 +375,6 @@ impl<'c> Run<'c> {
         if !restarted {
             run.write(c.delta_t)?;
         }
-        let dict_path = case.dir.join("system/controlDict");
-        let stamp = modified(&dict_path);
         run.dict = (dict_path, stamp);
         run.loop_start = Instant::now();
         run.last_report = (run.loop_start, run.step);

@@ -211,7 +211,7 @@ pub(super) fn start_engine<'c>(
     (setup, rigid): (&Setup, &[(String, RigidState)]),
     (particles, start): (ParticleSet, &Start),
     comm: Option<&'c dyn Comm>,
-    progress: &Progress,
+    (progress, opts): (&Progress, &super::solve::SolveOptions),
 ) -> Result<(Engine<'c>, Option<SettlingStats>)> {
     let time = start.time;
     let prepare = |s: &mut dyn Stepper| {
@@ -251,15 +251,17 @@ pub(super) fn start_engine<'c>(
     let (engine, done) = settle(
         engine,
         &relax,
-        (&case.control, setup, time),
+        (&case.control, setup, time, opts.stop.as_deref()),
         progress,
         rebuild,
     )?;
     progress.line(&format!(
-        "Settled for {} s of pseudo-time in {} steps (dynamicRelaxation, damping time {} s), {} wall crossings caught; the settled state at rest is the start",
+        "Settled for {} s of pseudo-time in {} steps ({:.1} s; dynamicRelaxation, damping time {} s): largest speed {:.3e} m/s at the end, {} wall crossings caught; the settled state at rest is the start",
         format_g(done.duration, 4),
         done.steps,
+        done.wall_seconds,
         format_g(relax.damping_time, 4),
+        done.speed,
         done.wall_crossings
     ));
     Ok((engine, Some(done)))

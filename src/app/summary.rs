@@ -47,6 +47,8 @@ pub struct SettlingStats {
     /// Backstop catches during the stage, over all ranks (not in
     /// [`SolveSummary::wall_crossings`], which counts from the start).
     pub wall_crossings: u64,
+    /// Wall-clock seconds of the stage (not in [`SolveSummary::wall_seconds`]).
+    pub wall_seconds: f64,
 }
 
 impl std::fmt::Display for SolveSummary {
@@ -63,9 +65,10 @@ impl std::fmt::Display for SolveSummary {
         if let Some(st) = &self.settling {
             writeln!(
                 f,
-                "  settling             {} s of pseudo-time in {} steps, largest speed at its end {:.3e} m/s, {} wall crossings caught",
+                "  settling             {} s of pseudo-time in {} steps ({:.2} s), largest speed at its end {:.3e} m/s, {} wall crossings caught",
                 crate::case::time_name::format_g(st.duration, 6),
                 st.steps,
+                st.wall_seconds,
                 st.speed,
                 st.wall_crossings
             )?;

@@ -65,7 +65,8 @@ fn main() -> ExitCode {
     match run(Args::parse_from(argv)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => match *e {
-            sphwater::Error::Interrupted { signal, .. } => {
+            sphwater::Error::Interrupted { signal, .. }
+            | sphwater::Error::InterruptedSettling { signal, .. } => {
                 eprintln!("sph-solve: {e}");
                 // the shell's convention for a process ended by a signal
                 ExitCode::from((128 + signal.clamp(0, 127)) as u8)

@@ -383,10 +383,11 @@ impl<'c> Decomposed<'c> {
         select(self.stepper.particles(), &self.owned, self.implicit)
     }
 
-    /// The window's particles (owned and halo) to change in place, as a step leaves them: the
-    /// next [`Decomposed::advance`] reads them (the settling stage damps their velocities).
-    pub fn window_mut(&mut self) -> &mut ParticleSet {
-        self.stepper.particles_mut()
+    /// Multiplies the velocity of every particle in the window by `factor`: the owned ones and
+    /// the halo's copies, which their owners scale alike (the settling stage's damping).
+    pub fn damp_velocities(&mut self, factor: Real) {
+        let v = &mut self.stepper.particles_mut().v;
+        v.iter_mut().for_each(|v| *v *= factor);
     }
 
     /// Particles in this rank's window: owned and halo.

@@ -9,14 +9,15 @@
 //!
 //! Each pseudo-step is one step of the run's own solver (its step size, its pressure, gravity
 //! and viscosity, the backstop), after which every velocity is multiplied by `exp(−Δt/τ)`, the
-//! exact decay of the damping term over the step, so the result does not depend on how the
-//! solver chooses its steps. A particle pulled by gravity into a gap moves at most at the
-//! terminal speed `|g| τ`. The stage takes whole steps until `duration` is reached (a last
+//! exact decay of the damping term over the step, so the damping per unit of pseudo-time does
+//! not depend on the step size (the split from the solver's step does). A particle falling
+//! freely into a gap moves at most at the terminal speed `|g| τ`. The stage takes whole steps until `duration` is reached (a last
 //! step cut short to land on it would leave DFSPH the stiffness of a tiny step, κ ∝ 1/Δt², as
 //! its warm start: the resting column's probes read 40 ρ|g|d at the start). Then the
-//! velocities are set to zero and
-//! the settled positions (and the solver's state: the density of WCSPH's continuity equation,
-//! DFSPH's stiffness) are the state at `startTime`.
+//! velocities are set to zero, and with them DFSPH's divergence stiffness κ^v (water at rest
+//! has no divergence to correct); the settled positions and the rest of the solver's state
+//! (the density of WCSPH's continuity equation, DFSPH's stiffness κ) are the state at
+//! `startTime`.
 //!
 //! **Defaults** (measured on the submerged sphere of `tests/walls_geometry.rs`, Δx = 1 cm,
 //! docs/methods.md): `τ = 0.3 sqrt(Δx/|g|)` (9.6 ms at 1 cm; the terminal speed 0.3
@@ -28,7 +29,9 @@
 //! (0.63) from the seeding.
 //!
 //! Water at rest among solids at rest only: the case is refused when a fluid block starts
-//! moving or a solid has a `motion` (the stage holds time at `startTime`).
+//! moving or a solid has a `motion` (the stage holds time at `startTime`). Water that is not in
+//! equilibrium (a dam-break column) is not refused, but it flows during the stage: its column
+//! slumps at up to `|g| τ`.
 
 use super::Settling;
 use crate::registry::{param, Default::*, Entry, Method, ParamError, Range};
