@@ -5,7 +5,7 @@
 
 use super::engine::Engine;
 use super::progress::Progress;
-use super::solve::check_step;
+use super::solve::{check_step, chosen_step};
 use super::summary::SettlingStats;
 use crate::case::control::Control;
 use crate::error::{Error, Result};
@@ -47,10 +47,7 @@ pub(super) fn settle<'c>(
     // leave DFSPH's stiffness of that tiny step (κ ∝ 1/Δt²) as the start's warm start
     while elapsed < duration {
         let (v_max, a_max) = engine.extremes();
-        let dt = match ctl.adjust_time_step {
-            true => setup.limits.stable_dt(v_max, a_max).min(ctl.max_delta_t),
-            false => ctl.delta_t,
-        };
+        let dt = chosen_step(ctl, setup.limits.stable_dt(v_max, a_max));
         let step = steps + 1;
         let context = move |e: String| {
             Error::Setup(format!(
@@ -83,8 +80,8 @@ pub(super) fn settle<'c>(
     let speed = engine.extremes().0;
     let wall_crossings = engine.wall_crossings().0;
     let mut settled = engine.into_owned_particles();
-    settled.v.iter_mut().for_each(|v| *v = Vec3::zeros());
-    settled.kappa_v.iter_mut().for_each(|k| *k = 0.0);
+    settled.v.fill(Vec3::zeros());
+    settled.kappa_v.fill(0.0);
     set_stage(Stage::SolverBuffers, n);
     let engine = rebuild(settled)?;
     Ok((

@@ -160,6 +160,15 @@ fn settled(mtime: Option<std::time::SystemTime>) -> bool {
     })
 }
 
+/// The step controlDict asks for, given the `stable` one: the stable step capped by
+/// `maxDeltaT` with `adjustTimeStep`, else `deltaT`.
+pub(super) fn chosen_step(ctl: &Control, stable: f64) -> f64 {
+    match ctl.adjust_time_step {
+        true => stable.min(ctl.max_delta_t),
+        false => ctl.delta_t,
+    }
+}
+
 /// Refuses a step that cannot make progress: not a positive finite number, too small to change
 /// `t` in f64, or (at the first step of a run) so small that the run would need more than a
 /// billion steps, which a parameter far out of range (a speed of sound of 1e20 m/s) causes.
@@ -495,11 +504,7 @@ impl<'c> Run<'c> {
         self.engine.record(&mut self.objects, t, step)?;
         let (v_max, a_max) = self.engine.extremes();
         let stable = self.setup.limits.stable_dt(v_max, a_max);
-        let dt = if ctl.adjust_time_step {
-            stable.min(ctl.max_delta_t)
-        } else {
-            ctl.delta_t
-        };
+        let dt = chosen_step(ctl, stable);
         if !ctl.adjust_time_step && dt > stable * 1.5 && !self.warned {
             self.warned = true;
             self.progress.line(&format!("Warning: deltaT {dt:.3e} s exceeds the stable step {stable:.3e} s (maxCo {}); consider adjustTimeStep yes", ctl.max_co));

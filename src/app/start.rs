@@ -7,8 +7,7 @@ use super::progress::Progress;
 use super::settle::settle;
 use super::summary::SettlingStats;
 use crate::case::control::StartFrom;
-use crate::case::time_name::format_g;
-use crate::case::time_name::{folder_is, time_name};
+use crate::case::time_name::{folder_is, format_g, time_name};
 use crate::case::Case;
 use crate::error::{Error, Result};
 use crate::function_objects as fo;
@@ -241,12 +240,11 @@ pub(super) fn start_engine<'c>(
         })
     };
     let engine = build(particles, true)?;
-    let Settling::DynamicRelaxation(relax) = case.sph.methods.settling else {
-        return Ok((engine, None));
+    // a restart starts from its folder's state, settled already where the case settles
+    let relax = match (case.sph.methods.settling, start.restarted) {
+        (Settling::DynamicRelaxation(relax), false) => relax,
+        _ => return Ok((engine, None)),
     };
-    if start.restarted {
-        return Ok((engine, None));
-    }
     let rebuild = |p| build(p, false);
     let (engine, done) = settle(
         engine,

@@ -11,10 +11,10 @@
 //! and viscosity, the backstop), after which every velocity is multiplied by `exp(−Δt/τ)`, the
 //! exact decay of the damping term over the step, so the damping per unit of pseudo-time does
 //! not depend on the step size (the split from the solver's step does). A particle falling
-//! freely into a gap moves at most at the terminal speed `|g| τ`. The stage takes whole steps until `duration` is reached (a last
-//! step cut short to land on it would leave DFSPH the stiffness of a tiny step, κ ∝ 1/Δt², as
-//! its warm start: the resting column's probes read 40 ρ|g|d at the start). Then the
-//! velocities are set to zero, and with them DFSPH's divergence stiffness κ^v (water at rest
+//! freely into a gap moves at most at the terminal speed `|g| τ`. The stage takes whole steps
+//! until `duration` is reached (a last step cut short to land on it would leave DFSPH the
+//! stiffness of a tiny step, κ ∝ 1/Δt², as its warm start: the resting column's probes read
+//! 40 ρ|g|d at the start). Then the velocities are set to zero, and with them DFSPH's divergence stiffness κ^v (water at rest
 //! has no divergence to correct); the settled positions and the rest of the solver's state
 //! (the density of WCSPH's continuity equation, DFSPH's stiffness κ) are the state at
 //! `startTime`.
